@@ -38,8 +38,8 @@ constexpr std::size_t kTile = 256;
 struct MeshShading {
   const Mesh* mesh = nullptr;
   const Material* material = nullptr;   // null: reflectivity 1, no textures
-  const Texture* base_color = nullptr;  // null: untextured (no sampling)
-  const Texture* normal_map = nullptr;
+  const TextureSampler* base_color = nullptr;  // null: untextured (no sampling)
+  const TextureSampler* normal_map = nullptr;
   const std::vector<V2f>* base_uv = nullptr;
   const std::vector<V2f>* normal_uv = nullptr;
   // Vertex normals are interpolated only where they differ from the face
@@ -100,6 +100,9 @@ struct RayCaster::Impl {
   // accuracy near the sensor.
   V3d origin{0.0, 0.0, 0.0};
   std::vector<MeshShading> shading;  // indexed by Embree geometry id
+  // Samplers of the textures the cast meshes' materials read, by scene
+  // texture index (unused ones stay empty: no copy of their texels).
+  std::vector<TextureSampler> samplers;
 
   std::size_t meshes_cast = 0;
 
@@ -117,6 +120,7 @@ struct RayCaster::Impl {
     for (const Mesh& m : scene.meshes)
       for (const V3d& p : m.positions) all.extend(p);
     if (!all.empty()) origin = (all.lo + all.hi) * 0.5;
+    samplers.resize(scene.textures.size());
 
     for (std::size_t mesh_index = 0; mesh_index < scene.meshes.size(); ++mesh_index) {
       const Mesh& m = scene.meshes[mesh_index];
@@ -150,17 +154,18 @@ struct RayCaster::Impl {
       if (m.material >= 0 && static_cast<std::size_t>(m.material) < scene.materials.size()) {
         const Material& mat = scene.materials[static_cast<std::size_t>(m.material)];
         sh.material = &mat;
-        auto texture = [&](int index) -> const Texture* {
-          return index >= 0 && static_cast<std::size_t>(index) < scene.textures.size()
-                     ? &scene.textures[static_cast<std::size_t>(index)]
-                     : nullptr;
+        auto texture = [&](int index) -> const TextureSampler* {
+          if (index < 0 || static_cast<std::size_t>(index) >= scene.textures.size()) return nullptr;
+          TextureSampler& s = samplers[static_cast<std::size_t>(index)];
+          if (s.channels() == 0) s = TextureSampler(scene.textures[static_cast<std::size_t>(index)]);
+          return s.channels() > 0 ? &s : nullptr;
         };
         sh.base_color = texture(mat.base_color_texture);
         sh.base_uv = texcoord_set(m, mat.base_color_texcoord);
         if (!sh.base_uv) sh.base_color = nullptr;
         sh.normal_map = texture(mat.normal_texture);
         sh.normal_uv = texcoord_set(m, mat.normal_texcoord);
-        if (!sh.normal_uv || (sh.normal_map && sh.normal_map->channels < 3)) sh.normal_map = nullptr;
+        if (!sh.normal_uv || (sh.normal_map && sh.normal_map->channels() < 3)) sh.normal_map = nullptr;
       }
     }
     rtcCommitScene(rtc_scene);
@@ -297,7 +302,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
 
         if (request.reflectivity) {
           float c = sh.material ? sh.material->base_color_red : 1.0f;
-          if (sh.base_color) c *= sample_red(*sh.base_color, barycentric(*sh.base_uv, tri, u, w));
+          if (sh.base_color) c *= sh.base_color->red(barycentric(*sh.base_uv, tri, u, w));
           out.reflectivity[i] = c;
         }
         if (request.surface_id) out.surface_id[i] = rh.hit.geomID;
@@ -351,7 +356,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
           if (tl > 1e-12f) {
             t /= tl;
             const V3f b = n.cross(t) * handed;
-            const V3f m = sample_rgb(*sh.normal_map, barycentric(uv, tri, u, w)) * 2.0f - V3f(1.0f);
+            const V3f m = sh.normal_map->rgb(barycentric(uv, tri, u, w)) * 2.0f - V3f(1.0f);
             const float scale = sh.material->normal_scale;
             const V3f p = t * (m.x * scale) + b * (m.y * scale) + n * m.z;
             const float pl = p.length();

@@ -1,8 +1,11 @@
 #pragma once
 // Texture lookups with the glTF sampler's wrap modes and bilinear filtering.
-// Defined inline: they run once per ray hit and must inline into the caster.
+// The lookup is defined inline: it runs once per ray hit and must inline into
+// the caster.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include <Imath/ImathVec.h>
 
@@ -13,115 +16,108 @@ namespace sonar {
 // sRGB transfer function (IEC 61966-2-1), 8-bit code / 255 -> linear.
 float srgb_to_linear(float encoded);
 
-namespace texture_detail {
+// A Texture prepared for sampling: its texels with a one-texel border on
+// every side, filled per the wrap mode of that axis, so that the two taps of
+// a lookup on either axis are always neighbours in memory and need neither
+// a wrap nor a bounds test.
+//
+// Every wrap mode first brings the coordinate c into [0, 1]:
+//   Repeat         c - floor(c)               border texel -1 = n - 1, n = 0
+//   ClampToEdge    clamp(c, 0, 1)             border texel -1 = 0, n = n - 1
+//   MirroredRepeat fold of c mod 2 onto [0,1] border as ClampToEdge
+// (bilinear filtering of the mirrored sequence is itself mirror-symmetric,
+// so folding the coordinate gives the same value as mirroring the texels).
+// The reduction is exact in float for every finite c; the texel position
+// c * n - 1/2 is then taken in double, so that the weights keep full float
+// precision on textures of any size.
+//
+// uv as in glTF: u to the right, v down from the top row (v = 0 is texel row
+// 0); texel centres are at ((i + 0.5) / width, (j + 0.5) / height). red()
+// reads channel 0, rgb() channels 0..2. An empty or malformed texture, or a
+// non-finite uv, gives 0.
+class TextureSampler {
+ public:
+  TextureSampler() = default;
+  explicit TextureSampler(const Texture& texture);
 
-// The two texels on either side of one texture coordinate and the weight of
-// the second, after the sampler's wrap mode.
-struct Taps {
-  int i0 = 0, i1 = 0;
-  float t = 0.0f;
+  int channels() const { return channels_; }
+
+  float red(Imath::V2f uv) const {
+    Lookup l;
+    if (!locate(uv, l)) return 0.0f;
+    const float* p = &texels_[l.offset];
+    const float top = p[0] + l.ts * (p[channels_] - p[0]);
+    const float bottom = p[row_stride_] + l.ts * (p[row_stride_ + channels_] - p[row_stride_]);
+    return top + l.tt * (bottom - top);
+  }
+
+  Imath::V3f rgb(Imath::V2f uv) const {
+    Lookup l;
+    if (channels_ < 3 || !locate(uv, l)) return Imath::V3f(0.0f);
+    const float* p = &texels_[l.offset];
+    float out[3];
+    for (int k = 0; k < 3; ++k) {
+      const float top = p[k] + l.ts * (p[channels_ + k] - p[k]);
+      const float bottom = p[row_stride_ + k] + l.ts * (p[row_stride_ + channels_ + k] - p[row_stride_ + k]);
+      out[k] = top + l.tt * (bottom - top);
+    }
+    return Imath::V3f(out[0], out[1], out[2]);
+  }
+
+ private:
+  struct Lookup {
+    std::size_t offset;  // of the upper-left tap in texels_
+    float ts, tt;        // weights of the right and lower taps
+  };
+
+  // Coordinate in [0, 1] per the wrap mode (finite c). Everything below is
+  // branch-free but for the wrap mode itself (the same at every hit of a
+  // texture): a data-dependent branch here is mispredicted at every other hit.
+  static float reduce(float c, WrapMode mode) {
+    switch (mode) {
+      case WrapMode::ClampToEdge:
+        return std::min(std::max(c, 0.0f), 1.0f);
+      case WrapMode::MirroredRepeat: {
+        const float m = c - 2.0f * floor_float(0.5f * c);  // [0, 2), exact
+        return std::min(m, 2.0f - m);                      // folded onto [0, 1]
+      }
+      case WrapMode::Repeat:
+      default:
+        return c - floor_float(c);  // [0, 1], exact (1 only by rounding of tiny negatives)
+    }
+  }
+
+  // floor without a library call (SSE2 has no rounding instruction); exact
+  // for every float, as beyond 2^23 all floats are integers.
+  static float floor_float(float c) {
+    const float big = 8388608.0f;  // 2^23
+    const float a = std::min(std::max(c, -big), big);
+    const float t = static_cast<float>(static_cast<int>(a));
+    const float f = t - static_cast<float>(t > a);
+    return std::fabs(c) < big ? f : c;
+  }
+
+  // Index of the left tap, in [-1, n - 1], and the weight of the right one.
+  static int tap(float reduced, int n, float& weight) {
+    const double x = static_cast<double>(reduced) * n - 0.5;  // in [-0.5, n - 0.5]
+    const int t = static_cast<int>(x);
+    const int i = t - static_cast<int>(static_cast<double>(t) > x);
+    weight = static_cast<float>(x - i);
+    return i;
+  }
+
+  bool locate(Imath::V2f uv, Lookup& l) const {
+    if (texels_.empty() || !(uv.x - uv.x == 0.0f) || !(uv.y - uv.y == 0.0f)) return false;  // NaN or inf
+    const int i = tap(reduce(uv.x, wrap_s_), width_, l.ts);
+    const int j = tap(reduce(uv.y, wrap_t_), height_, l.tt);
+    l.offset = (static_cast<std::size_t>(j + 1) * (width_ + 2) + static_cast<std::size_t>(i + 1)) * channels_;
+    return true;
+  }
+
+  int width_ = 0, height_ = 0, channels_ = 0;
+  std::size_t row_stride_ = 0;  // (width + 2) * channels
+  WrapMode wrap_s_ = WrapMode::Repeat, wrap_t_ = WrapMode::Repeat;
+  std::vector<float> texels_;   // (height + 2) x (width + 2) x channels; empty if the texture is
 };
-
-inline int wrap_index(int i, int n, WrapMode mode) {
-  switch (mode) {
-    case WrapMode::ClampToEdge:
-      return i < 0 ? 0 : (i >= n ? n - 1 : i);
-    case WrapMode::MirroredRepeat: {
-      int m = i % (2 * n);
-      if (m < 0) m += 2 * n;
-      return m < n ? m : 2 * n - 1 - m;
-    }
-    case WrapMode::Repeat:
-    default: {
-      int m = i % n;
-      return m < 0 ? m + n : m;
-    }
-  }
-}
-
-// The coordinate is first brought into one period of the wrap mode (in double,
-// so that huge coordinates neither overflow the int conversion nor round onto
-// the period's end); the texel arithmetic then stays on small integers.
-inline Taps taps(float coord, int n, WrapMode mode) {
-  double c = coord;
-  switch (mode) {
-    case WrapMode::ClampToEdge:
-      c = c < 0.0 ? 0.0 : (c > 1.0 ? 1.0 : c);
-      break;
-    case WrapMode::MirroredRepeat:
-      c -= 2.0 * std::floor(0.5 * c);
-      break;
-    case WrapMode::Repeat:
-    default:
-      c -= std::floor(c);
-      break;
-  }
-  const double x = c * n - 0.5;  // texel centres at integers
-  const double x0 = std::floor(x);
-  const int i = static_cast<int>(x0);
-  Taps r;
-  r.t = static_cast<float>(x - x0);
-  // After the reduction above i lies in [-1, n - 1] (Repeat, ClampToEdge) or
-  // [-1, 2n - 1] (MirroredRepeat): the wrap needs no integer division.
-  switch (mode) {
-    case WrapMode::ClampToEdge:
-      r.i0 = i < 0 ? 0 : i;
-      r.i1 = i + 1 > n - 1 ? n - 1 : i + 1;
-      break;
-    case WrapMode::MirroredRepeat:
-      r.i0 = wrap_index(i, n, mode);
-      r.i1 = wrap_index(i + 1, n, mode);
-      break;
-    case WrapMode::Repeat:
-    default:
-      r.i0 = i < 0 ? n - 1 : i;
-      r.i1 = i + 1 >= n ? 0 : i + 1;
-      break;
-  }
-  return r;
-}
-
-inline bool sampleable(const Texture& tex, Imath::V2f uv, int min_channels) {
-  return tex.width > 0 && tex.height > 0 && tex.channels >= min_channels &&
-         tex.texels.size() >= static_cast<std::size_t>(tex.width) * tex.height * tex.channels &&
-         std::isfinite(uv.x) && std::isfinite(uv.y);
-}
-
-// Bilinear blend of `count` channels starting at `first`, written to out[].
-inline void bilinear(const Texture& tex, Imath::V2f uv, int first, int count, float* out) {
-  const Taps s = taps(uv.x, tex.width, tex.wrap_s);
-  const Taps t = taps(uv.y, tex.height, tex.wrap_t);
-  const std::size_t w = static_cast<std::size_t>(tex.width);
-  const std::size_t c = static_cast<std::size_t>(tex.channels);
-  const float* p00 = &tex.texels[(t.i0 * w + s.i0) * c + first];
-  const float* p10 = &tex.texels[(t.i0 * w + s.i1) * c + first];
-  const float* p01 = &tex.texels[(t.i1 * w + s.i0) * c + first];
-  const float* p11 = &tex.texels[(t.i1 * w + s.i1) * c + first];
-  for (int k = 0; k < count; ++k) {
-    const float top = p00[k] + s.t * (p10[k] - p00[k]);
-    const float bottom = p01[k] + s.t * (p11[k] - p01[k]);
-    out[k] = top + t.t * (bottom - top);
-  }
-}
-
-}  // namespace texture_detail
-
-// uv as in glTF: u to the right, v down from the top row (v = 0 is texel row 0).
-// Texel centres are at ((i + 0.5) / width, (j + 0.5) / height).
-// sample_red reads channel 0; sample_rgb channels 0..2 (texture.channels == 3).
-// An empty or malformed texture, or a non-finite uv, gives 0.
-inline float sample_red(const Texture& texture, Imath::V2f uv) {
-  if (!texture_detail::sampleable(texture, uv, 1)) return 0.0f;
-  float red;
-  texture_detail::bilinear(texture, uv, 0, 1, &red);
-  return red;
-}
-
-inline Imath::V3f sample_rgb(const Texture& texture, Imath::V2f uv) {
-  if (!texture_detail::sampleable(texture, uv, 3)) return Imath::V3f(0.0f);
-  float rgb[3];
-  texture_detail::bilinear(texture, uv, 0, 3, rgb);
-  return Imath::V3f(rgb[0], rgb[1], rgb[2]);
-}
 
 }  // namespace sonar

@@ -120,13 +120,13 @@ TEST(GltfMaterial, CheckerboardSampledThroughTheScene) {
   EXPECT_EQ(s.meshes[0].positions[0], Imath::V3d(-2, -1, -1.5));
   EXPECT_EQ(s.meshes[0].texcoords.at(0)[0], Imath::V2f(0, 1));
   EXPECT_EQ(s.meshes[0].normals[0], Imath::V3f(0, 0, 1));
-  const Texture& t = s.textures.at(0);
+  const TextureSampler sampler(s.textures.at(0));
   // Cells of 2 x 2 texels: u = 0.25 lies between texels 0 and 1, both white.
-  EXPECT_FLOAT_EQ(sample_red(t, {0.25f, 0.25f}), 1.0f);  // cell (0, 0) = white
-  EXPECT_FLOAT_EQ(sample_red(t, {0.75f, 0.25f}), 0.0f);  // cell (1, 0) = black
-  EXPECT_FLOAT_EQ(sample_red(t, {0.5f, 0.25f}), 0.5f);   // on the cell edge: halfway
+  EXPECT_FLOAT_EQ(sampler.red({0.25f, 0.25f}), 1.0f);  // cell (0, 0) = white
+  EXPECT_FLOAT_EQ(sampler.red({0.75f, 0.25f}), 0.0f);  // cell (1, 0) = black
+  EXPECT_FLOAT_EQ(sampler.red({0.5f, 0.25f}), 0.5f);   // on the cell edge: halfway
   // u = 0.1: 0.9 of texel 0 (white), 0.1 of texel -1 = texel 3 (black, repeat).
-  EXPECT_FLOAT_EQ(sample_red(t, {0.1f, 0.25f}), 0.9f);
+  EXPECT_FLOAT_EQ(sampler.red({0.1f, 0.25f}), 0.9f);
   EXPECT_FLOAT_EQ(s.materials[0].base_color_red, 0.8f);
 }
 

@@ -1,6 +1,7 @@
 #include "scene/texture.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -21,6 +22,9 @@ Texture make_texture(int width, int height, int channels, std::vector<float> tex
   tex.wrap_t = t;
   return tex;
 }
+
+float sample_red(const Texture& t, Imath::V2f uv) { return TextureSampler(t).red(uv); }
+Imath::V3f sample_rgb(const Texture& t, Imath::V2f uv) { return TextureSampler(t).rgb(uv); }
 
 // 2 x 2, one channel: row 0 = {0, 1}, row 1 = {2, 3}.
 Texture two_by_two(WrapMode s, WrapMode t) { return make_texture(2, 2, 1, {0, 1, 2, 3}, s, t); }
@@ -110,6 +114,78 @@ TEST(TextureSampling, RgbBlendsEachChannel) {
   EXPECT_FLOAT_EQ(sample_red(tex, {0.625f, 0.5f}), 0.75f);  // 3/4 of the way to texel 1
   // A one-channel texture has no rgb.
   EXPECT_EQ(sample_rgb(two_by_two(WrapMode::Repeat, WrapMode::Repeat), {0.5f, 0.5f}), Imath::V3f(0.0f));
+}
+
+// The glTF definition, written out plainly: wrap each texel index by the
+// axis's mode (texel centres at (i + 1/2) / n), then blend the four.
+int wrapped(long long i, int n, WrapMode mode) {
+  switch (mode) {
+    case WrapMode::ClampToEdge:
+      return static_cast<int>(i < 0 ? 0 : (i >= n ? n - 1 : i));
+    case WrapMode::MirroredRepeat: {
+      long long m = ((i % (2 * n)) + 2 * n) % (2 * n);
+      return static_cast<int>(m < n ? m : 2 * n - 1 - m);
+    }
+    default:
+      return static_cast<int>(((i % n) + n) % n);
+  }
+}
+
+double reference(const Texture& t, double u, double v, int channel) {
+  const double x = u * t.width - 0.5, y = v * t.height - 0.5;
+  const double x0 = std::floor(x), y0 = std::floor(y);
+  const double a = x - x0, b = y - y0;
+  auto texel = [&](long long i, long long j) {
+    const int c = wrapped(i, t.width, t.wrap_s), r = wrapped(j, t.height, t.wrap_t);
+    return static_cast<double>(t.texels[(static_cast<std::size_t>(r) * t.width + c) * t.channels + channel]);
+  };
+  const long long i = static_cast<long long>(x0), j = static_cast<long long>(y0);
+  return (1 - b) * ((1 - a) * texel(i, j) + a * texel(i + 1, j)) + b * ((1 - a) * texel(i, j + 1) + a * texel(i + 1, j + 1));
+}
+
+TEST(TextureSampling, MatchesTheDefinitionEverywhere) {
+  // Non-square, odd sizes, all nine wrap-mode pairs, coordinates over several
+  // periods on both sides of 0 and exactly on texel edges and centres.
+  std::uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;  // [0, 1)
+  };
+  const WrapMode modes[] = {WrapMode::Repeat, WrapMode::ClampToEdge, WrapMode::MirroredRepeat};
+  for (int channels : {1, 3})
+    for (WrapMode s : modes)
+      for (WrapMode t : modes) {
+        std::vector<float> texels(7 * 5 * channels);
+        for (float& x : texels) x = static_cast<float>(next());
+        const Texture tex = make_texture(7, 5, channels, texels, s, t);
+        const TextureSampler sampler(tex);
+        for (int k = 0; k < 2000; ++k) {
+          float u = static_cast<float>(next() * 10.0 - 5.0), v = static_cast<float>(next() * 10.0 - 5.0);
+          if (k % 4 == 1) u = std::round(u * 14.0f) / 14.0f;  // texel edges and centres
+          if (k % 4 == 2) v = std::round(v * 10.0f) / 10.0f;
+          if (channels == 1) {
+            EXPECT_NEAR(sampler.red({u, v}), reference(tex, u, v, 0), 2e-6) << u << "," << v;
+          } else {
+            const Imath::V3f c = sampler.rgb({u, v});
+            for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(c[ch], reference(tex, u, v, ch), 2e-6) << u << "," << v;
+            EXPECT_EQ(sampler.red({u, v}), c.x);
+          }
+        }
+      }
+}
+
+TEST(TextureSampling, LargeTextureKeepsFullWeightPrecision) {
+  // 16384 texels across, alternating 0 and 1: the value is the weight of one
+  // tap, which must not lose bits to the texture's size (in float, the texel
+  // position u * n would keep only 10 fractional bits here).
+  std::vector<float> stripes(16384);
+  for (std::size_t i = 0; i < stripes.size(); ++i) stripes[i] = static_cast<float>(i % 2);
+  const TextureSampler sampler(make_texture(16384, 1, 1, stripes));
+  for (float u : {0.3f, 0.61803f, 0.9999f, 0.123457f}) {
+    const double x = static_cast<double>(u) * 16384.0 - 0.5;
+    const double x0 = std::floor(x), a = x - x0;
+    EXPECT_NEAR(sampler.red({u, 0.5f}), static_cast<long long>(x0) % 2 == 0 ? a : 1.0 - a, 1e-6) << u;
+  }
 }
 
 TEST(SrgbToLinear, IecTransferFunction) {
