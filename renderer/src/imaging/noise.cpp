@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "imaging/noise_math.h"
+
 namespace sonar {
 
 namespace {
@@ -18,16 +20,23 @@ inline std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Two uniforms in (0, 1), 24 bits each (never 0, so logarithms stay finite;
-// the Gaussian tail reaches 5.9 sigma).
-struct Uniforms {
-  float a, b;
-};
-inline Uniforms uniforms(std::uint64_t key, std::size_t pixel) {
-  const std::uint64_t h = mix(key + 0x9E3779B97F4A7C15ull * (pixel + 1));
+// Pixels are drawn in blocks: first the Rayleigh(1) radius and the Box-Muller
+// cosine of every pixel of the block (branch-free, vectorised), then the
+// pixels themselves. Blocks keep the scratch arrays in L1.
+constexpr std::size_t kBlock = 256;
+
+// Two uniforms in (0, 1) per pixel, 24 bits each (never 0, so logarithms stay
+// finite; the Gaussian tail reaches 5.9 sigma), turned into the radius
+// sqrt(-2 ln a) (Rayleigh(1) by inversion) and cos(2 pi b).
+__attribute__((target_clones("avx2", "default"))) void draw_block(std::uint64_t key, std::size_t first, std::size_t count, float* radius, float* cosine) {
   constexpr float kScale = 1.0f / 16777216.0f;  // 2^-24
-  return {(static_cast<float>(h >> 40) + 0.5f) * kScale,
-          (static_cast<float>((h >> 8) & 0xFFFFFFu) + 0.5f) * kScale};
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint64_t h = mix(key + 0x9E3779B97F4A7C15ull * (first + k + 1));
+    const float a = (static_cast<float>(static_cast<std::int32_t>(h >> 40)) + 0.5f) * kScale;
+    const float b = (static_cast<float>(static_cast<std::int32_t>((h >> 8) & 0xFFFFFFu)) + 0.5f) * kScale;
+    radius[k] = std::sqrt(-2.0f * noise_math::log_positive(a));
+    cosine[k] = noise_math::cos_two_pi(b);
+  }
 }
 
 }  // namespace
@@ -40,32 +49,39 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   out.values.resize(n);
   out.pixels.resize(n);
 
-  const double top = d.max_intensity;
-  const double to_byte = 255.0 / top;
+  const float top = static_cast<float>(d.max_intensity);
+  const float to_byte = static_cast<float>(255.0 / d.max_intensity);
   const NoiseParams& p = d.noise;
-  const double sigma = std::max(0.0, p.rayleigh_mode - p.rayleigh_offset);
-  const double mode = p.rayleigh_offset + sigma;
+  const bool noisy = p.model == NoiseModel::Paper;
+  const bool add = p.combine == NoiseCombine::Add;
+  const float mean = static_cast<float>(p.gaussian_mean), std_dev = static_cast<float>(p.gaussian_std);
+  const float offset = static_cast<float>(p.rayleigh_offset);
+  const float sigma = static_cast<float>(std::max(0.0, p.rayleigh_mode - p.rayleigh_offset));
+  const float mode = offset + sigma;
+  const float per_mode = mode > 0.0f ? 1.0f / mode : 0.0f;
   const std::uint64_t key = mix(mix(d.seed) ^ static_cast<std::uint64_t>(frame));
-  constexpr float kTwoPi = 6.283185307179586f;
 
-  for (std::size_t i = 0; i < n; ++i) {
-    double v = intensity.values[i];
-    if (!std::isfinite(v)) v = v > 0 ? top : 0.0;  // +inf saturates; NaN cannot be told apart from empty
-    if (p.model == NoiseModel::Paper) {
-      const Uniforms u = uniforms(key, i);
-      const float r = std::sqrt(-2.0f * std::log(u.a));  // Rayleigh(1) by inversion; Box-Muller radius
-      if (v == 0.0) {
-        // Water column or shadow: electronic noise only (Box-Muller).
-        v = p.gaussian_mean + p.gaussian_std * (r * std::cos(kTwoPi * u.b));
-      } else if (p.combine == NoiseCombine::Add) {
-        v = v + p.rayleigh_offset + sigma * r;
-      } else {
-        v = mode > 0.0 ? v * (p.rayleigh_offset + sigma * r) / mode : v;
+  alignas(64) float radius[kBlock], cosine[kBlock];
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t count = std::min(kBlock, n - first);
+    if (noisy) draw_block(key, first, count, radius, cosine);
+    const float* in = intensity.values.data() + first;
+    float* values = out.values.data() + first;
+    std::uint8_t* pixels = out.pixels.data() + first;
+    for (std::size_t k = 0; k < count; ++k) {
+      float v = in[k];
+      // +inf saturates; NaN cannot be told apart from empty.
+      if (!(v - v == 0.0f)) v = v > 0.0f ? top : 0.0f;
+      if (noisy) {
+        const float r = radius[k];
+        const float gauss = mean + std_dev * (r * cosine[k]);  // water column or shadow: Box-Muller
+        const float echo = add ? v + offset + sigma * r : (mode > 0.0f ? v * ((offset + sigma * r) * per_mode) : v);
+        v = v == 0.0f ? gauss : echo;
       }
+      v = std::min(std::max(v, 0.0f), top);
+      values[k] = v;
+      pixels[k] = static_cast<std::uint8_t>(v * to_byte + 0.5f);  // v >= 0: round half up
     }
-    v = std::clamp(v, 0.0, top);
-    out.values[i] = static_cast<float>(v);
-    out.pixels[i] = static_cast<std::uint8_t>(v * to_byte + 0.5);  // v >= 0: round half up
   }
 }
 
