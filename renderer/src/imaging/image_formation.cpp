@@ -15,6 +15,9 @@ int range_bin(double range, double range_min, double range_max, int bins) {
   return static_cast<int>(std::clamp(m, 1.0, static_cast<double>(bins)));
 }
 
+RangeBinner::RangeBinner(const SonarDescription& d)
+    : min_(d.range_min_m), max_(d.range_max_m), bins_(d.range_bins), scale_(d.range_bins / (max_ - min_)) {}
+
 LayerRequest layers_needed(const SonarDescription& d) {
   LayerRequest r;
   r.reflectivity = true;
@@ -42,12 +45,13 @@ void deposit_points(const RayPattern& pattern, const RayLayers& layers, const So
                     std::vector<double>& sums) {
   const int cols = pattern.columns();
   const int M = d.range_bins;
+  const RangeBinner bin_of(d);
   for (int row = 0; row < pattern.rows; ++row) {
     const std::size_t base = static_cast<std::size_t>(row) * cols;
     for (int col = 0; col < cols; ++col) {
       const std::size_t i = base + col;
       if (!layers.hit[i]) continue;
-      const int m = range_bin(layers.range[i], d.range_min_m, d.range_max_m, M);
+      const int m = bin_of(layers.range[i]);
       if (m == 0) continue;
       sums[static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples] +=
           static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i];

@@ -21,6 +21,28 @@ struct IntensityImage {
 // Eq. 2: m = ceil((R - Rmin) / (Rmax - Rmin) * M), 1-based; 0 when R is
 // outside (Rmin, Rmax] (the ray is dropped).
 int range_bin(double range, double range_min, double range_max, int bins);
+// range_bin for many rays of one window, bit for bit, at a fraction of its
+// cost: the division becomes a product with M / (Rmax - Rmin), and only where
+// that product lands within a hair (1e-9) of a whole number, at a bin edge
+// where the two could round apart, is range_bin itself called.
+class RangeBinner {
+ public:
+  explicit RangeBinner(const SonarDescription& d);
+  int operator()(double range) const {
+    if (!(range > min_) || !(range <= max_)) return 0;  // also NaN
+    const double q = (range - min_) * scale_;          // in (0, M (1 + eps)]
+    const int t = static_cast<int>(q);
+    const double frac = q - t;
+    if (frac < 1e-9 || frac > 1.0 - 1e-9) return range_bin(range, min_, max_, bins_);
+    return t + 1 < bins_ ? t + 1 : bins_;
+  }
+
+ private:
+  double min_, max_;
+  int bins_;
+  double scale_;
+};
+
 // Image row of bin m (1..M): M - m.
 inline int bin_row(int m, int bins) { return bins - m; }
 

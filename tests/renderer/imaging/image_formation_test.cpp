@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 
@@ -28,6 +29,45 @@ TEST(RangeBin, WindowEdges) {
   EXPECT_EQ(range_bin(std::numeric_limits<double>::denorm_min(), 0.0, 5.0, 512), 1);
   EXPECT_EQ(range_bin(5.0f, 0.0, 5.0, 512), 512);
   EXPECT_EQ(range_bin(5.0, 0.0, 5.0, 1), 1);
+}
+
+TEST(RangeBinner, AgreesWithEquationTwoEverywhere) {
+  // Windows of awkward widths and bin counts; every bin edge as a float (the
+  // ranges the caster produces) and its neighbours, plus random ranges in
+  // and around the window.
+  struct Window {
+    double rmin, rmax;
+    int bins;
+  };
+  std::uint64_t state = 99;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (const Window w : {Window{0.0, 5.0, 512}, Window{1.0, 5.0, 8}, Window{0.3, 7.1, 1000}, Window{2.0, 2.5, 3},
+                         Window{0.0, 100.0, 1}, Window{1e-3, 1e4, 4096}}) {
+    SonarDescription d;
+    d.range_min_m = w.rmin;
+    d.range_max_m = w.rmax;
+    d.range_bins = w.bins;
+    const RangeBinner bin(d);
+    for (int k = 0; k <= w.bins; ++k) {
+      const double edge = w.rmin + (w.rmax - w.rmin) * k / w.bins;
+      for (double r : {edge, static_cast<double>(static_cast<float>(edge)),
+                       static_cast<double>(std::nextafter(static_cast<float>(edge), 0.0f)),
+                       static_cast<double>(std::nextafter(static_cast<float>(edge), 1e30f)), std::nextafter(edge, 0.0),
+                       std::nextafter(edge, 1e30)})
+        ASSERT_EQ(bin(r), range_bin(r, w.rmin, w.rmax, w.bins)) << r << " in (" << w.rmin << ", " << w.rmax << "]";
+    }
+    for (int k = 0; k < 20000; ++k) {
+      const double r = static_cast<float>(w.rmin - 0.1 + (w.rmax - w.rmin + 0.2) * uniform());
+      ASSERT_EQ(bin(r), range_bin(r, w.rmin, w.rmax, w.bins)) << r;
+    }
+    EXPECT_EQ(bin(std::nan("")), 0);
+    EXPECT_EQ(bin(std::numeric_limits<double>::infinity()), 0);
+    EXPECT_EQ(bin(w.rmax), w.bins);
+    EXPECT_EQ(bin(w.rmin), 0);
+  }
 }
 
 TEST(LayersNeeded, OnlyFootprintAsksForNormalsAndSurfaces) {
