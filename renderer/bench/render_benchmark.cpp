@@ -13,6 +13,7 @@
 //            refinement at depth jumps; the baseline casts the 64 rays only).
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <atomic>
 #include <cstdio>
@@ -22,8 +23,12 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "common/process.h"
+#include "imaging/image_formation.h"
+#include "imaging/noise.h"
+#include "output/image_writer.h"
 #include "gltf/gltf_scene_loader.h"
 #include "render/render_job.h"
 #include "trajectory/pose_csv.h"
@@ -71,7 +76,7 @@ void BM_Renderer(benchmark::State& state, const char* preset) {
   frames_per_second(state);
 }
 
-void BM_BareEmbree(benchmark::State& state, const char* preset) {
+void BM_BareEmbree(benchmark::State& state, const char* preset, bool packets) {
   const Inputs& in = inputs();
   const sonar::SonarDescription sonar = sonar::resolve_sonar(preset);
   sonar::RayCaster caster(in.scene);
@@ -79,10 +84,75 @@ void BM_BareEmbree(benchmark::State& state, const char* preset) {
   for (auto _ : state) {
     std::atomic<std::size_t> hits{0};
     tbb::parallel_for(std::size_t{0}, in.trajectory.poses.size(),
-                      [&](std::size_t i) { hits += caster.cast_bare(in.trajectory.poses[i], pattern); });
+                      [&](std::size_t i) {
+                        hits += packets ? caster.cast_bare(in.trajectory.poses[i], pattern)
+                                        : caster.cast_bare_single(in.trajectory.poses[i], pattern);
+                      });
     benchmark::DoNotOptimize(hits.load());
   }
   frames_per_second(state);
+}
+
+// Where a frame's time goes: each stage of the paper cast's frame alone, on
+// one thread, over the same poses (the renderer's frame loop runs these in
+// this order). Casting includes the per-hit shading; BareCast is the
+// baseline's casting of the same rays.
+enum class Stage { BareCast, Cast, FormImage, Noise, WritePng };
+
+void BM_Stage(benchmark::State& state, Stage stage) {
+  const Inputs& in = inputs();
+  const sonar::SonarDescription sonar = sonar::resolve_sonar("didson300_paper");
+  sonar::RayCaster caster(in.scene);
+  const sonar::RayPattern pattern = sonar::make_ray_pattern(sonar);
+  const sonar::LayerRequest request = sonar::layers_needed(sonar);
+  const auto writer = sonar::make_png_writer();
+  const fs::path out = fs::temp_directory_path() / ("sonar_bench_stage_" + std::to_string(::getpid()));
+  fs::create_directories(out);
+  const auto& poses = in.trajectory.poses;
+  // Every stage's input, for every pose, made beforehand.
+  std::vector<sonar::RayLayers> rays(poses.size());
+  std::vector<sonar::IntensityImage> images(poses.size());
+  std::vector<sonar::FinalImage> finals(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    caster.cast(poses[i], pattern, request, rays[i]);
+    sonar::form_image(pattern, rays[i], sonar, images[i]);
+    sonar::apply_noise(images[i], sonar, poses[i].frame, finals[i]);
+  }
+  tbb::task_arena one(1);
+  sonar::RayLayers layers;
+  sonar::IntensityImage image;
+  sonar::FinalImage final_image;
+  sonar::GrayImage gray;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % poses.size();
+    switch (stage) {
+      case Stage::BareCast:
+        one.execute([&] { benchmark::DoNotOptimize(caster.cast_bare(poses[k], pattern)); });
+        break;
+      case Stage::Cast:
+        one.execute([&] { caster.cast(poses[k], pattern, request, layers); });
+        break;
+      case Stage::FormImage:
+        sonar::form_image(pattern, rays[k], sonar, image);
+        break;
+      case Stage::Noise:
+        sonar::apply_noise(images[k], sonar, poses[k].frame, final_image);
+        break;
+      case Stage::WritePng:
+        gray.width = finals[k].cols;
+        gray.height = finals[k].rows;
+        gray.pixels = finals[k].pixels;
+        writer->write(out / "frame.png", gray);
+        break;
+    }
+    benchmark::ClobberMemory();
+  }
+  fs::remove_all(out);
+}
+
+void BM_BareEmbreeSingle(benchmark::State& state, const char* preset, bool packets) {
+  BM_BareEmbree(state, preset, packets);
 }
 
 // Keeps each benchmark's frames/s to print the ratio at the end.
@@ -99,10 +169,20 @@ class RatioReporter : public benchmark::ConsoleReporter {
   std::map<std::string, double> rates;
 };
 
-BENCHMARK_CAPTURE(BM_BareEmbree, Paper, "didson300_paper")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_BareEmbree, Paper, "didson300_paper", true)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Paper, "didson300_paper")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK_CAPTURE(BM_BareEmbree, Default, "didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_BareEmbree, Default, "didson300", true)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Default, "didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_BareEmbreeSingle, Paper, "didson300_paper", false)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
+
+BENCHMARK_CAPTURE(BM_Stage, BareCast, Stage::BareCast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Cast, Stage::Cast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, FormImage, Stage::FormImage)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Noise, Stage::Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, WritePng, Stage::WritePng)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
@@ -127,5 +207,10 @@ int main(int argc, char** argv) {
       std::printf("%-8s renderer %.1f frames/s, bare Embree %.1f frames/s, ratio %.3f (%u hardware threads)\n", sonar,
                   r->second, b->second, r->second / b->second, std::thread::hardware_concurrency());
   }
+  const auto r = reporter.rates.find("BM_Renderer/Paper");
+  const auto s = reporter.rates.find("BM_BareEmbreeSingle/Paper");
+  if (r != reporter.rates.end() && s != reporter.rates.end() && s->second > 0)
+    std::printf("Paper    renderer %.1f frames/s, bare Embree one ray at a time (rtcIntersect1) %.1f frames/s, ratio %.3f\n",
+                r->second, s->second, r->second / s->second);
   return 0;
 }

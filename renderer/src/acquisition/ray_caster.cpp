@@ -30,9 +30,14 @@ void embree_error(void* /*user*/, RTCError code, const char* message) {
                            std::to_string(static_cast<int>(code)) + ")");
 }
 
-// Rays of one tile are cast together; the tile size keeps TBB's scheduling
-// overhead negligible next to the casting.
-constexpr std::size_t kTile = 256;
+// Rays are cast in packets of kPacket neighbouring elevations of one column
+// of the pattern: rays that leave the sensor a fraction of a degree apart and
+// mostly hit the same surface, the most coherent set a sonar has. Embree then
+// traverses the packet together (with AVX2, four to five times the rays per
+// second of single rays on the bundled example). Packets are grouped into
+// tiles for TBB, which keeps its scheduling negligible.
+constexpr int kPacket = 16;
+constexpr std::size_t kPacketsPerTile = 16;
 
 // Shading data of one mesh, laid out for the hit loop.
 struct MeshShading {
@@ -195,23 +200,55 @@ struct RayCaster::Impl {
     return f;
   }
 
-  static void setup_ray(RTCRayHit& rh, const Frame& f, const V3f& dir_body) {
-    // Imath matrices act on row vectors: world = body * M.
-    const V3d d = V3d(dir_body.x, dir_body.y, dir_body.z) * f.rotation;
-    rh.ray.org_x = f.org.x;
-    rh.ray.org_y = f.org.y;
-    rh.ray.org_z = f.org.z;
-    rh.ray.dir_x = static_cast<float>(d.x);
-    rh.ray.dir_y = static_cast<float>(d.y);
-    rh.ray.dir_z = static_cast<float>(d.z);
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = f.tfar;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.flags = 0;
-    rh.ray.time = 0.0f;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  // One packet of the pattern: up to kPacket rays of column `col`, from row
+  // `row0` down, with their pattern indices in `index`.
+  struct Packet {
+    RTCRayHit16 rh;
+    int valid[kPacket];
+    std::size_t index[kPacket];
+    int count = 0;
+  };
+
+  // Packets are numbered chunk-major: packet p covers rows [16 c, 16 c + 16)
+  // of column p % columns, with c = p / columns, so consecutive packets are
+  // neighbouring columns (and write neighbouring layer entries).
+  static std::size_t packet_count(const RayPattern& pattern) {
+    const std::size_t chunks = (static_cast<std::size_t>(pattern.rows) + kPacket - 1) / kPacket;
+    return chunks * static_cast<std::size_t>(pattern.columns());
+  }
+
+  // Fills packet p and casts it.
+  void cast_packet(const RayPattern& pattern, const Frame& f, std::size_t p, RTCIntersectContext& ctx,
+                   Packet& pk) const {
+    const std::size_t cols = static_cast<std::size_t>(pattern.columns());
+    const std::size_t col = p % cols, row0 = (p / cols) * kPacket;
+    const std::size_t rows = static_cast<std::size_t>(pattern.rows);
+    pk.count = static_cast<int>(std::min<std::size_t>(kPacket, rows - row0));
+    RTCRay16& ray = pk.rh.ray;
+    for (int k = 0; k < kPacket; ++k) {
+      // Lanes past the column's end repeat its last ray, masked off.
+      const std::size_t i = (row0 + static_cast<std::size_t>(std::min(k, pk.count - 1))) * cols + col;
+      pk.index[k] = i;
+      pk.valid[k] = k < pk.count ? -1 : 0;
+      // Imath matrices act on row vectors: world = body * M.
+      const V3f& b = pattern.directions[i];
+      const V3d d = V3d(b.x, b.y, b.z) * f.rotation;
+      ray.org_x[k] = f.org.x;
+      ray.org_y[k] = f.org.y;
+      ray.org_z[k] = f.org.z;
+      ray.dir_x[k] = static_cast<float>(d.x);
+      ray.dir_y[k] = static_cast<float>(d.y);
+      ray.dir_z[k] = static_cast<float>(d.z);
+      ray.tnear[k] = 0.0f;
+      ray.tfar[k] = f.tfar;
+      ray.mask[k] = 0xFFFFFFFFu;
+      ray.flags[k] = 0;
+      ray.time[k] = 0.0f;
+      pk.rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      pk.rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
+      pk.rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(pk.valid, rtc_scene, &ctx, &pk.rh);
   }
 };
 
@@ -274,41 +311,34 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
   const Imath::M33d& rot = f.rotation;
   const bool need_normal = request.incidence || request.normal;
 
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kTile), [&](const tbb::blocked_range<std::size_t>& r) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, Impl::packet_count(pattern), kPacketsPerTile),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    // Cast a batch, then shade it: Embree's traversal and the shading code
-    // do not evict each other from the caches ray after ray.
-    constexpr std::size_t kBatch = 64;
-    RTCRayHit batch[kBatch];
-    for (std::size_t start = r.begin(); start < r.end(); start += kBatch) {
-      const std::size_t stop = std::min(r.end(), start + kBatch);
-      for (std::size_t i = start; i != stop; ++i) {
-        RTCRayHit& rh = batch[i - start];
-        Impl::setup_ray(rh, f, pattern.directions[i]);
-        rtcIntersect1(im.rtc_scene, &ctx, &rh);
-      }
-      for (std::size_t i = start; i != stop; ++i) {
-        const RTCRayHit& rh = batch[i - start];
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-
+    Impl::Packet pk;
+    for (std::size_t packet = r.begin(); packet != r.end(); ++packet) {
+      im.cast_packet(pattern, f, packet, ctx, pk);
+      const RTCHit16& hit = pk.rh.hit;
+      for (int k = 0; k < pk.count; ++k) {
+        if (hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+        const std::size_t i = pk.index[k];
         out.hit[i] = 1;
-        out.range[i] = rh.ray.tfar;  // directions are unit: t is the Euclidean range
-        const MeshShading& sh = im.shading[rh.hit.geomID];
-        const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(rh.hit.primID)];
-        const float u = rh.hit.u, w = rh.hit.v;
-        const V3f dir(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+        out.range[i] = pk.rh.ray.tfar[k];  // directions are unit: t is the Euclidean range
+        const MeshShading& sh = im.shading[hit.geomID[k]];
+        const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(hit.primID[k])];
+        const float u = hit.u[k], w = hit.v[k];
+        const V3f dir(pk.rh.ray.dir_x[k], pk.rh.ray.dir_y[k], pk.rh.ray.dir_z[k]);
 
         if (request.reflectivity) {
           float c = sh.material ? sh.material->base_color_red : 1.0f;
           if (sh.base_color) c *= sh.base_color->red(barycentric(*sh.base_uv, tri, u, w));
           out.reflectivity[i] = c;
         }
-        if (request.surface_id) out.surface_id[i] = rh.hit.geomID;
+        if (request.surface_id) out.surface_id[i] = hit.geomID[k];
         if (!need_normal) continue;
 
-        V3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+        V3f ng(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
         const float ng_len = ng.length();
         ng = ng_len > 0.0f ? ng / ng_len : V3f(0.0f, 0.0f, 1.0f);
         if (request.normal) {
@@ -374,14 +404,47 @@ std::size_t RayCaster::cast_bare(const Pose& pose, const RayPattern& pattern) co
   const Impl& im = *impl_;
   const Impl::Frame f = im.frame_for(pose, cast_limit(pattern));
   return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, pattern.size(), kTile), std::size_t{0},
+      tbb::blocked_range<std::size_t>(0, Impl::packet_count(pattern), kPacketsPerTile), std::size_t{0},
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t hits) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        Impl::Packet pk;
+        for (std::size_t p = r.begin(); p != r.end(); ++p) {
+          im.cast_packet(pattern, f, p, ctx, pk);
+          for (int k = 0; k < pk.count; ++k) hits += pk.rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        }
+        return hits;
+      },
+      [](std::size_t a, std::size_t b) { return a + b; });
+}
+
+std::size_t RayCaster::cast_bare_single(const Pose& pose, const RayPattern& pattern) const {
+  const Impl& im = *impl_;
+  const Impl::Frame f = im.frame_for(pose, cast_limit(pattern));
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, pattern.size(), kPacket * kPacketsPerTile), std::size_t{0},
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t hits) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const V3f& b = pattern.directions[i];
+          const V3d d = V3d(b.x, b.y, b.z) * f.rotation;
           RTCRayHit rh;
-          Impl::setup_ray(rh, f, pattern.directions[i]);
+          rh.ray.org_x = f.org.x;
+          rh.ray.org_y = f.org.y;
+          rh.ray.org_z = f.org.z;
+          rh.ray.dir_x = static_cast<float>(d.x);
+          rh.ray.dir_y = static_cast<float>(d.y);
+          rh.ray.dir_z = static_cast<float>(d.z);
+          rh.ray.tnear = 0.0f;
+          rh.ray.tfar = f.tfar;
+          rh.ray.mask = 0xFFFFFFFFu;
+          rh.ray.flags = 0;
+          rh.ray.time = 0.0f;
+          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+          rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
           rtcIntersect1(im.rtc_scene, &ctx, &rh);
           hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         }

@@ -28,9 +28,11 @@ class RayCaster {
   void cast(const Pose& pose, const RayPattern& pattern, const LayerRequest& request,
             RayLayers& out) const;
 
-  // Bare Embree casting of the same rays with nothing else (benchmark
-  // baseline): returns the number of hits.
+  // Bare Embree casting of the same rays, in the same packets, with nothing
+  // else (benchmark baseline): returns the number of hits.
   std::size_t cast_bare(const Pose& pose, const RayPattern& pattern) const;
+  // The same rays one at a time (rtcIntersect1), for comparison.
+  std::size_t cast_bare_single(const Pose& pose, const RayPattern& pattern) const;
 
   // How many of the scene's meshes are in the acceleration structure.
   std::size_t meshes_cast() const;

@@ -220,6 +220,31 @@ TEST(RayCaster, OnlyRequestedLayersAreStored) {
   EXPECT_EQ(caster.cast_bare(pose_at(V3d(0, 0, 1), 0.5), pattern), pattern.size());
 }
 
+TEST(RayCaster, PacketsCoverEveryRayOnceWhateverTheRowCount) {
+  // Rays are cast in packets of 16 down each column: row counts that are not
+  // multiples of 16 leave a partial packet per column. A level sensor above a
+  // seabed: exactly the rays below the horizon hit, each at h / sin(-phi).
+  Scene scene;
+  scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 1000.0));
+  RayCaster caster(scene);
+  for (int rows : {1, 15, 16, 17, 37, 64}) {
+    const RayPattern pattern = grid_pattern(5, rows, 20 * kDeg, 30 * kDeg);
+    const Pose pose = pose_at(V3d(0, 0, 2.0), 0.0);
+    RayLayers layers;
+    caster.cast(pose, pattern, LayerRequest{}, layers);
+    std::size_t below = 0;
+    for (std::size_t i = 0; i < pattern.size(); ++i) {
+      const double phi = pattern.elevation_rad[i];
+      const bool hits = phi < 0.0;
+      below += hits;
+      ASSERT_EQ(layers.hit[i], hits ? 1 : 0) << "rows " << rows << " ray " << i;
+      if (hits) EXPECT_NEAR(layers.range[i], 2.0 / std::sin(-phi), 1e-4 * 2.0 / std::sin(-phi)) << rows << " " << i;
+    }
+    EXPECT_EQ(caster.cast_bare(pose, pattern), below) << rows;
+    EXPECT_EQ(caster.cast_bare_single(pose, pattern), below) << rows;
+  }
+}
+
 TEST(RayCaster, RangeLimitDropsFartherHits) {
   Scene scene;
   scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 100.0));
