@@ -294,14 +294,16 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
   const std::size_t n = pattern.size();
   out.rows = pattern.rows;
   out.cols = pattern.columns();
-  out.range.assign(n, 0.0f);
-  out.hit.assign(n, 0);
+  // Every entry is written below, hit or miss: the buffers are only sized
+  // (a no-op from frame to frame), not cleared first.
   auto sized = [n](auto& v, bool wanted) {
     if (wanted)
-      v.assign(n, typename std::decay_t<decltype(v)>::value_type(0));  // Imath's V3f{} is uninitialised
+      v.resize(n);
     else
       v.clear(), v.shrink_to_fit();
   };
+  sized(out.range, true);
+  sized(out.hit, true);
   sized(out.reflectivity, request.reflectivity);
   sized(out.incidence, request.incidence);
   sized(out.normal, request.normal);
@@ -317,26 +319,64 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     Impl::Packet pk;
+    // Per packet: the geometric incidence of every lane at once (a loop the
+    // compiler vectorises), then each hit's shading data and texture
+    // coordinate, then the texture lookups in a loop of their own, where the
+    // lanes' independent lookups overlap. Only lanes on smooth or
+    // normal-mapped meshes, or runs that keep normals, take the per-lane
+    // normal path below.
+    float incidence[kPacket], factor[kPacket];
+    V2f texcoord[kPacket];
+    const TextureSampler* sampler[kPacket];
+    std::size_t textured[kPacket];
     for (std::size_t packet = r.begin(); packet != r.end(); ++packet) {
       im.cast_packet(pattern, f, packet, ctx, pk);
       const RTCHit16& hit = pk.rh.hit;
+      const RTCRay16& ray = pk.rh.ray;
+      for (int k = 0; k < kPacket; ++k) {
+        const float nx = hit.Ng_x[k], ny = hit.Ng_y[k], nz = hit.Ng_z[k];
+        const float len = std::sqrt(nx * nx + ny * ny + nz * nz);
+        const float dot = nx * ray.dir_x[k] + ny * ray.dir_y[k] + nz * ray.dir_z[k];
+        // A degenerate normal counts as +z, as below.
+        const float c = len > 0.0f ? std::fabs(dot) / len : std::fabs(ray.dir_z[k]);
+        incidence[k] = std::min(c, 1.0f);
+      }
+      int lookups = 0;
       for (int k = 0; k < pk.count; ++k) {
-        if (hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
         const std::size_t i = pk.index[k];
+        if (hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+          out.hit[i] = 0;
+          out.range[i] = 0.0f;
+          if (request.reflectivity) out.reflectivity[i] = 0.0f;
+          if (request.incidence) out.incidence[i] = 0.0f;
+          if (request.normal) out.normal[i] = V3f(0.0f);
+          if (request.surface_id) out.surface_id[i] = 0;
+          continue;
+        }
         out.hit[i] = 1;
-        out.range[i] = pk.rh.ray.tfar[k];  // directions are unit: t is the Euclidean range
+        out.range[i] = ray.tfar[k];  // directions are unit: t is the Euclidean range
         const MeshShading& sh = im.shading[hit.geomID[k]];
         const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(hit.primID[k])];
         const float u = hit.u[k], w = hit.v[k];
-        const V3f dir(pk.rh.ray.dir_x[k], pk.rh.ray.dir_y[k], pk.rh.ray.dir_z[k]);
+        const V3f dir(ray.dir_x[k], ray.dir_y[k], ray.dir_z[k]);
 
         if (request.reflectivity) {
-          float c = sh.material ? sh.material->base_color_red : 1.0f;
-          if (sh.base_color) c *= sh.base_color->red(barycentric(*sh.base_uv, tri, u, w));
-          out.reflectivity[i] = c;
+          const float c = sh.material ? sh.material->base_color_red : 1.0f;
+          if (sh.base_color) {
+            factor[lookups] = c;
+            texcoord[lookups] = barycentric(*sh.base_uv, tri, u, w);
+            sampler[lookups] = sh.base_color;
+            textured[lookups++] = i;
+          } else {
+            out.reflectivity[i] = c;
+          }
         }
         if (request.surface_id) out.surface_id[i] = hit.geomID[k];
         if (!need_normal) continue;
+        if (!request.normal && !sh.smooth && !sh.normal_map) {
+          out.incidence[i] = incidence[k];
+          continue;
+        }
 
         V3f ng(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
         const float ng_len = ng.length();
@@ -348,6 +388,10 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
           out.normal[i] = V3f(static_cast<float>(b.x), static_cast<float>(b.y), static_cast<float>(b.z));
         }
         if (!request.incidence) continue;
+        if (!sh.smooth && !sh.normal_map) {
+          out.incidence[i] = incidence[k];
+          continue;
+        }
 
         V3f n = ng;
         if (sh.smooth) {
@@ -396,6 +440,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         // The pattern's directions are unit and the rotation keeps them so.
         out.incidence[i] = std::min(std::fabs(n.dot(dir)), 1.0f);
       }
+      for (int j = 0; j < lookups; ++j) out.reflectivity[textured[j]] = factor[j] * sampler[j]->red(texcoord[j]);
     }
   });
 }
