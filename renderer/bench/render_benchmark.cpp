@@ -5,8 +5,11 @@
 //
 // Both render the bundled example over the same N poses on all cores: the
 // renderer writes the PNG frames, the ground truth, the sonar description and
-// the manifest (no EXR); the baseline only calls rtcIntersect1 for every ray
-// of the same pattern. Two sonars:
+// the manifest (no EXR); the baseline casts the same rays in the same 16-ray
+// packets (rtcIntersect16) and keeps nothing but a hit count. A second
+// baseline casts the paper's rays one at a time (rtcIntersect1). Stage
+// benchmarks time each step of one paper-cast frame on one thread.
+// Two sonars:
 //   Paper:   DIDSON 300 as the paper casts it (didson300_paper: 96 beams x 700
 //            equally spaced rays, 512 bins, plain sums);
 //   Default: the didson300 preset (footprint splatting over 64 rays with
