@@ -96,33 +96,50 @@ void BM_BareEmbree(benchmark::State& state, const char* preset, bool packets) {
   frames_per_second(state);
 }
 
-// Where a frame's time goes: each stage of the paper cast's frame alone, on
-// one thread, over the same poses (the renderer's frame loop runs these in
+// Where a frame's time goes: each stage of a frame alone, on one thread,
+// over the same poses (the renderer's frame loop runs these in
 // this order). Casting includes the per-hit shading; BareCast is the
 // baseline's casting of the same rays.
 enum class Stage { BareCast, Cast, FormImage, Noise, WritePng };
 
-void BM_Stage(benchmark::State& state, Stage stage) {
+void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   const Inputs& in = inputs();
-  const sonar::SonarDescription sonar = sonar::resolve_sonar("didson300_paper");
+  const sonar::SonarDescription sonar = sonar::resolve_sonar(preset);
   sonar::RayCaster caster(in.scene);
   const sonar::RayPattern pattern = sonar::make_ray_pattern(sonar);
   const sonar::LayerRequest request = sonar::layers_needed(sonar);
+  // Footprint with edge refinement: casting includes finding the depth jumps
+  // and casting their sub-rays; image formation integrates through them.
+  const bool refine = sonar.elevation_scheme == sonar::ElevationScheme::Footprint && sonar.edge_subdivisions > 1;
+  auto cast = [&](const sonar::Pose& pose, sonar::RayLayers& layers, sonar::EdgeRefinement& refinement) {
+    caster.cast(pose, pattern, request, layers);
+    if (!refine) return;
+    sonar::find_depth_jumps(pattern, layers, sonar, sonar.edge_subdivisions, refinement);
+    caster.cast(pose, refinement.rays, request, refinement.layers);
+  };
+  auto form = [&](const sonar::RayLayers& layers, const sonar::EdgeRefinement& refinement, sonar::IntensityImage& image) {
+    if (refine)
+      sonar::form_image(pattern, layers, sonar, refinement, image);
+    else
+      sonar::form_image(pattern, layers, sonar, image);
+  };
   const auto writer = sonar::make_png_writer();
   const fs::path out = fs::temp_directory_path() / ("sonar_bench_stage_" + std::to_string(::getpid()));
   fs::create_directories(out);
   const auto& poses = in.trajectory.poses;
   // Every stage's input, for every pose, made beforehand.
   std::vector<sonar::RayLayers> rays(poses.size());
+  std::vector<sonar::EdgeRefinement> refinements(poses.size());
   std::vector<sonar::IntensityImage> images(poses.size());
   std::vector<sonar::FinalImage> finals(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    caster.cast(poses[i], pattern, request, rays[i]);
-    sonar::form_image(pattern, rays[i], sonar, images[i]);
+    cast(poses[i], rays[i], refinements[i]);
+    form(rays[i], refinements[i], images[i]);
     sonar::apply_noise(images[i], sonar, poses[i].frame, finals[i]);
   }
   tbb::task_arena one(1);
   sonar::RayLayers layers;
+  sonar::EdgeRefinement refinement;
   sonar::IntensityImage image;
   sonar::FinalImage final_image;
   sonar::GrayImage gray;
@@ -134,10 +151,10 @@ void BM_Stage(benchmark::State& state, Stage stage) {
         one.execute([&] { benchmark::DoNotOptimize(caster.cast_bare(poses[k], pattern)); });
         break;
       case Stage::Cast:
-        one.execute([&] { caster.cast(poses[k], pattern, request, layers); });
+        one.execute([&] { cast(poses[k], layers, refinement); });
         break;
       case Stage::FormImage:
-        sonar::form_image(pattern, rays[k], sonar, image);
+        form(rays[k], refinements[k], image);
         break;
       case Stage::Noise:
         sonar::apply_noise(images[k], sonar, poses[k].frame, final_image);
@@ -181,11 +198,16 @@ BENCHMARK_CAPTURE(BM_BareEmbreeSingle, Paper, "didson300_paper", false)
     ->UseRealTime()
     ->MinTime(2.0);
 
-BENCHMARK_CAPTURE(BM_Stage, BareCast, Stage::BareCast)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Stage, Cast, Stage::Cast)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Stage, FormImage, Stage::FormImage)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Stage, Noise, Stage::Noise)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_Stage, WritePng, Stage::WritePng)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_BareCast, "didson300_paper", Stage::BareCast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_Cast, "didson300_paper", Stage::Cast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_FormImage, "didson300_paper", Stage::FormImage)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_Noise, "didson300_paper", Stage::Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_WritePng, "didson300_paper", Stage::WritePng)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_BareCast, "didson300", Stage::BareCast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_Cast, "didson300", Stage::Cast)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_FormImage, "didson300", Stage::FormImage)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_Noise, "didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_WritePng, "didson300", Stage::WritePng)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -310,7 +310,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
   sized(out.surface_id, request.surface_id);
 
   const Impl::Frame f = im.frame_for(pose, cast_limit(pattern));
-  const Imath::M33d& rot = f.rotation;
+  const Imath::M33d to_body = f.rotation.transposed();  // world -> body (the rotation's inverse)
   const bool need_normal = request.incidence || request.normal;
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, Impl::packet_count(pattern), kPacketsPerTile),
@@ -383,8 +383,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         ng = ng_len > 0.0f ? ng / ng_len : V3f(0.0f, 0.0f, 1.0f);
         if (request.normal) {
           const V3f facing = ng.dot(dir) > 0.0f ? -ng : ng;
-          // body = world * M^T (the rotation's inverse is its transpose)
-          const V3d b = V3d(facing.x, facing.y, facing.z) * rot.transposed();
+          const V3d b = V3d(facing.x, facing.y, facing.z) * to_body;
           out.normal[i] = V3f(static_cast<float>(b.x), static_cast<float>(b.y), static_cast<float>(b.z));
         }
         if (!request.incidence) continue;

@@ -497,12 +497,21 @@ void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const 
     const std::size_t a = out.intervals[k];
     const double theta = pattern.azimuth_rad[a % static_cast<std::size_t>(cols)];
     r.azimuth_rad[k] = static_cast<float>(theta);
+    const double cos_theta = std::cos(theta), sin_theta = std::sin(theta);
     const double phi_a = pattern.elevation_rad[a], phi_b = pattern.elevation_rad[a + static_cast<std::size_t>(cols)];
+    const double step = (phi_b - phi_a) / subdivisions;
+    // (cos, sin) of the sub-rays' elevations by rotating through the equal
+    // steps: two library calls per interval instead of two per sub-ray; the
+    // drift over the at most 1024 steps stays below 1e-12, far under float precision.
+    const double cos_step = std::cos(step), sin_step = std::sin(step);
+    double c = std::cos(phi_a), s = std::sin(phi_a);
     for (int j = 0; j < r.rows; ++j) {
+      const double c_next = c * cos_step - s * sin_step;
+      s = s * cos_step + c * sin_step;
+      c = c_next;
       const std::size_t i = static_cast<std::size_t>(j) * n + k;
-      const double phi = phi_a + (j + 1) * (phi_b - phi_a) / subdivisions;
-      r.directions[i] = Imath::V3f(Imath::V3d(std::cos(phi) * std::cos(theta), std::cos(phi) * std::sin(theta),
-                                              std::sin(phi)).normalized());
+      const double phi = phi_a + (j + 1) * step;
+      r.directions[i] = Imath::V3f(Imath::V3d(c * cos_theta, c * sin_theta, s).normalized());
       r.elevation_rad[i] = r.elevation_lower_rad[i] = r.elevation_upper_rad[i] = static_cast<float>(phi);
     }
   }
