@@ -16,11 +16,12 @@ if(SONAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# Nothing here reads errno after a math call. Without this flag every sqrt
-# carries a branch into libm for negative arguments, which also keeps loops
-# such as the noise draws from vectorising. (Floating-point results are not
-# affected: it is not a fast-math flag.)
-add_compile_options(-fno-math-errno)
+# Nothing here reads errno after a math call or traps on floating-point
+# exceptions. Without these flags every sqrt carries a branch into libm for
+# negative arguments, and selections between floats stay branches, which
+# keeps loops such as the noise draws and texture lookups from vectorising.
+# (Floating-point results are not affected: these are not fast-math flags.)
+add_compile_options(-fno-math-errno -fno-trapping-math)
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(embree 3 REQUIRED)

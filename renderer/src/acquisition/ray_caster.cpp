@@ -321,15 +321,27 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     Impl::Packet pk;
     // Per packet: the geometric incidence of every lane at once (a loop the
     // compiler vectorises), then each hit's shading data and texture
-    // coordinate, then the texture lookups in a loop of their own, where the
-    // lanes' independent lookups overlap. Only lanes on smooth or
-    // normal-mapped meshes, or runs that keep normals, take the per-lane
-    // normal path below.
-    float incidence[kPacket], factor[kPacket];
-    V2f texcoord[kPacket];
-    const TextureSampler* sampler[kPacket];
-    std::size_t textured[kPacket];
+    // coordinate. Texture lookups are queued and made together, a run of
+    // lookups into one texture at a time (TextureSampler::red_many
+    // vectorises their arithmetic). Only lanes on smooth or normal-mapped
+    // meshes, or runs that keep normals, take the per-lane normal path below.
+    constexpr int kQueue = kPacket * static_cast<int>(kPacketsPerTile);
+    float incidence[kPacket];
+    float factor[kQueue], texel[kQueue];
+    V2f texcoord[kQueue];
+    const TextureSampler* sampler[kQueue];
+    std::size_t textured[kQueue];
+    int lookups = 0;
+    const auto flush = [&] {
+      for (int j = 0, end; j < lookups; j = end) {
+        for (end = j + 1; end < lookups && sampler[end] == sampler[j];) ++end;
+        sampler[j]->red_many(texcoord + j, end - j, texel + j);
+      }
+      for (int j = 0; j < lookups; ++j) out.reflectivity[textured[j]] = factor[j] * texel[j];
+      lookups = 0;
+    };
     for (std::size_t packet = r.begin(); packet != r.end(); ++packet) {
+      if (lookups + kPacket > kQueue) flush();
       im.cast_packet(pattern, f, packet, ctx, pk);
       const RTCHit16& hit = pk.rh.hit;
       const RTCRay16& ray = pk.rh.ray;
@@ -341,7 +353,6 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         const float c = len > 0.0f ? std::fabs(dot) / len : std::fabs(ray.dir_z[k]);
         incidence[k] = std::min(c, 1.0f);
       }
-      int lookups = 0;
       for (int k = 0; k < pk.count; ++k) {
         const std::size_t i = pk.index[k];
         if (hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -439,8 +450,8 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         // The pattern's directions are unit and the rotation keeps them so.
         out.incidence[i] = std::min(std::fabs(n.dot(dir)), 1.0f);
       }
-      for (int j = 0; j < lookups; ++j) out.reflectivity[textured[j]] = factor[j] * sampler[j]->red(texcoord[j]);
     }
+    flush();
   });
 }
 

@@ -1,6 +1,9 @@
 #include "scene/texture.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <type_traits>
 
 namespace sonar {
 
@@ -37,6 +40,71 @@ TextureSampler::TextureSampler(const Texture& t)
       const float* src = &t.texels[(src_row + static_cast<std::size_t>(border_source(i, width_, wrap_s_))) * c];
       for (std::size_t k = 0; k < c; ++k) *dst++ = src[k];
     }
+  }
+}
+
+template <WrapMode S, WrapMode T>
+void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) const {
+  constexpr int kBlock = 64;
+  float us[kBlock], vs[kBlock], ts[kBlock], tt[kBlock], keep[kBlock];
+  std::int32_t offset[kBlock];
+  const std::int32_t stride = width_ + 2, c = channels_;
+  const float* texels = texels_.data();
+  const std::size_t down = row_stride_;
+  for (int first = 0; first < count; first += kBlock) {
+    const int n = std::min(kBlock, count - first);
+    for (int k = 0; k < n; ++k) {
+      us[k] = uv[first + k].x;
+      vs[k] = uv[first + k].y;
+    }
+    for (int k = 0; k < n; ++k) {
+      float u = us[k], v = vs[k];
+      const bool finite = (u - u == 0.0f) & (v - v == 0.0f);
+      // A non-finite coordinate is looked up at 0, then zeroed.
+      u = finite ? u : 0.0f;
+      v = finite ? v : 0.0f;
+      keep[k] = finite ? 1.0f : 0.0f;
+      const std::int32_t i = tap(reduce(u, S), width_, ts[k]);
+      const std::int32_t j = tap(reduce(v, T), height_, tt[k]);
+      offset[k] = ((j + 1) * stride + (i + 1)) * c;
+    }
+    for (int k = 0; k < n; ++k) {
+      const float* q = texels + offset[k];
+      const float top = q[0] + ts[k] * (q[c] - q[0]);
+      const float bottom = q[down] + ts[k] * (q[down + c] - q[down]);
+      out[first + k] = keep[k] * (top + tt[k] * (bottom - top));
+    }
+  }
+}
+
+void TextureSampler::red_many(const Imath::V2f* uv, int count, float* out) const {
+  // Offsets are 32-bit in the vectorised loop: textures of more than 2^31
+  // floats take the one-at-a-time path.
+  if (texels_.empty() || texels_.size() > 0x7FFFFFFFu) {
+    for (int k = 0; k < count; ++k) out[k] = red(uv[k]);
+    return;
+  }
+  using W = WrapMode;
+  const auto along_t = [&](auto s) {
+    constexpr W kS = decltype(s)::value;
+    switch (wrap_t_) {
+      case W::ClampToEdge:
+        return red_block<kS, W::ClampToEdge>(uv, count, out);
+      case W::MirroredRepeat:
+        return red_block<kS, W::MirroredRepeat>(uv, count, out);
+      case W::Repeat:
+      default:
+        return red_block<kS, W::Repeat>(uv, count, out);
+    }
+  };
+  switch (wrap_s_) {
+    case W::ClampToEdge:
+      return along_t(std::integral_constant<W, W::ClampToEdge>{});
+    case W::MirroredRepeat:
+      return along_t(std::integral_constant<W, W::MirroredRepeat>{});
+    case W::Repeat:
+    default:
+      return along_t(std::integral_constant<W, W::Repeat>{});
   }
 }
 

@@ -27,9 +27,12 @@ float srgb_to_linear(float encoded);
 //   MirroredRepeat fold of c mod 2 onto [0,1] border as ClampToEdge
 // (bilinear filtering of the mirrored sequence is itself mirror-symmetric,
 // so folding the coordinate gives the same value as mirroring the texels).
-// The reduction is exact in float for every finite c; the texel position
-// c * n - 1/2 is then taken in double, so that the weights keep full float
-// precision on textures of any size.
+// The reduction is exact in float for every finite c. The texel position
+// c * n - 1/2 is then taken in float too: its rounding moves a tap's weight
+// by at most n 2^-24 (1.5e-5 on a 256-texel axis), the same order as the
+// rounding already in a float texture coordinate of a repeated texture (uv
+// of 1 or more carry n 2^-23 and coarser), and all-float arithmetic is what
+// lets red_many() vectorise.
 //
 // uv as in glTF: u to the right, v down from the top row (v = 0 is texel row
 // 0); texel centres are at ((i + 0.5) / width, (j + 0.5) / height). red()
@@ -50,6 +53,12 @@ class TextureSampler {
     const float bottom = p[row_stride_] + l.ts * (p[row_stride_ + channels_] - p[row_stride_]);
     return top + l.tt * (bottom - top);
   }
+
+  // red() of uv[0..count) into out[0..count), the same values bit for bit:
+  // the coordinate arithmetic of a block of lookups first, in one loop
+  // without branches that the compiler vectorises, then the texel reads,
+  // which then no longer wait on each other's arithmetic.
+  void red_many(const Imath::V2f* uv, int count, float* out) const;
 
   Imath::V3f rgb(Imath::V2f uv) const {
     Lookup l;
@@ -99,12 +108,15 @@ class TextureSampler {
 
   // Index of the left tap, in [-1, n - 1], and the weight of the right one.
   static int tap(float reduced, int n, float& weight) {
-    const double x = static_cast<double>(reduced) * n - 0.5;  // in [-0.5, n - 0.5]
+    const float x = reduced * static_cast<float>(n) - 0.5f;  // in [-0.5, n - 0.5]
     const int t = static_cast<int>(x);
-    const int i = t - static_cast<int>(static_cast<double>(t) > x);
-    weight = static_cast<float>(x - i);
+    const int i = t - static_cast<int>(static_cast<float>(t) > x);
+    weight = x - static_cast<float>(i);  // exact
     return i;
   }
+
+  template <WrapMode S, WrapMode T>
+  void red_block(const Imath::V2f* uv, int count, float* out) const;
 
   bool locate(Imath::V2f uv, Lookup& l) const {
     if (texels_.empty() || !(uv.x - uv.x == 0.0f) || !(uv.y - uv.y == 0.0f)) return false;  // NaN or inf

@@ -1,6 +1,7 @@
 #include "scene/texture.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -174,18 +175,58 @@ TEST(TextureSampling, MatchesTheDefinitionEverywhere) {
       }
 }
 
-TEST(TextureSampling, LargeTextureKeepsFullWeightPrecision) {
-  // 16384 texels across, alternating 0 and 1: the value is the weight of one
-  // tap, which must not lose bits to the texture's size (in float, the texel
-  // position u * n would keep only 10 fractional bits here).
-  std::vector<float> stripes(16384);
-  for (std::size_t i = 0; i < stripes.size(); ++i) stripes[i] = static_cast<float>(i % 2);
-  const TextureSampler sampler(make_texture(16384, 1, 1, stripes));
-  for (float u : {0.3f, 0.61803f, 0.9999f, 0.123457f}) {
-    const double x = static_cast<double>(u) * 16384.0 - 0.5;
+TEST(TextureSampling, WeightRoundingStaysWithinItsBound) {
+  // 10007 texels across (not a power of two, so u * n rounds), alternating
+  // 0 and 1: the value is the weight of one tap. The texel position is taken
+  // in float: its rounding may move the weight by at most n 2^-24 (plus the
+  // blend's own rounding), and no further.
+  const int n = 10007;
+  std::vector<float> stripes(n);
+  for (int i = 0; i < n; ++i) stripes[static_cast<std::size_t>(i)] = static_cast<float>(i % 2);
+  const TextureSampler sampler(make_texture(n, 1, 1, stripes));
+  const double bound = n * std::ldexp(1.0, -24) + 1e-7;
+  double worst = 0.0;
+  for (int k = 1; k < 5000; ++k) {
+    const float u = static_cast<float>(k) / 5000.0f * 0.999f;
+    const double x = static_cast<double>(u) * n - 0.5;
     const double x0 = std::floor(x), a = x - x0;
-    EXPECT_NEAR(sampler.red({u, 0.5f}), static_cast<long long>(x0) % 2 == 0 ? a : 1.0 - a, 1e-6) << u;
+    const double expected = static_cast<long long>(x0) % 2 == 0 ? a : 1.0 - a;
+    const double err = std::fabs(sampler.red({u, 0.5f}) - expected);
+    worst = std::max(worst, err);
+    ASSERT_LE(err, bound) << u;
   }
+  EXPECT_GT(worst, 0.0);  // the float rounding is there (the bound is not vacuous)
+}
+
+TEST(TextureSampling, ManyLookupsEqualOneAtATime) {
+  // red_many gives red's values bit for bit, for every wrap pair, across
+  // block boundaries (blocks of 64), with non-finite coordinates mixed in.
+  std::uint64_t state = 777;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  const WrapMode modes[] = {WrapMode::Repeat, WrapMode::ClampToEdge, WrapMode::MirroredRepeat};
+  for (WrapMode s : modes)
+    for (WrapMode t : modes) {
+      std::vector<float> texels(13 * 6);
+      for (float& x : texels) x = static_cast<float>(next());
+      const TextureSampler sampler(make_texture(13, 6, 1, texels, s, t));
+      std::vector<Imath::V2f> uv(203);
+      for (auto& c : uv) c = {static_cast<float>(next() * 40 - 20), static_cast<float>(next() * 40 - 20)};
+      uv[5].x = std::numeric_limits<float>::quiet_NaN();
+      uv[70].y = std::numeric_limits<float>::infinity();
+      uv[130] = {1e30f, -1e30f};
+      std::vector<float> many(uv.size());
+      sampler.red_many(uv.data(), static_cast<int>(uv.size()), many.data());
+      for (std::size_t k = 0; k < uv.size(); ++k) ASSERT_EQ(many[k], sampler.red(uv[k])) << k;
+      EXPECT_EQ(many[5], 0.0f);
+      EXPECT_EQ(many[70], 0.0f);
+    }
+  std::vector<float> out(3, 1.0f);
+  const Imath::V2f uv[3] = {{0.5f, 0.5f}, {0.1f, 0.2f}, {0.3f, 0.4f}};
+  TextureSampler().red_many(uv, 3, out.data());
+  EXPECT_EQ(out, std::vector<float>(3, 0.0f));
 }
 
 TEST(SrgbToLinear, IecTransferFunction) {
