@@ -318,7 +318,9 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    Impl::Packet pk;
+    // Zeroed once: Embree leaves the hit fields of missed lanes as they were,
+    // and the incidence loop below reads every lane.
+    Impl::Packet pk{};
     // Per packet: the geometric incidence of every lane at once (a loop the
     // compiler vectorises), then each hit's shading data and texture
     // coordinate. Texture lookups are queued and made together, a run of
