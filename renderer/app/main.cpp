@@ -50,6 +50,10 @@ int run(int argc, char** argv) {
   app.add_flag("--fan", fan, "write a Cartesian fan PNG per frame");
   app.add_option("--fan-height", fan_height, "fan image height in pixels (default: range bins)")
       ->check(CLI::PositiveNumber);
+  std::string png_compression = "huffman";
+  app.add_option("--png-compression", png_compression,
+                 "huffman (default: files ~26 % smaller) or none (stored: PNGs 3-4x faster to write)")
+      ->check(CLI::IsMember({"huffman", "none"}));
   app.add_flag("--overwrite", overwrite, "replace an existing dataset in the output folder");
   app.add_flag("-q,--quiet", quiet, "no progress bar, no summary");
   app.add_flag("--list-presets", list, "list the built-in sonar presets and exit");
@@ -99,6 +103,8 @@ int run(int argc, char** argv) {
   settings.outputs.layers = exr;
   settings.outputs.fan = fan;
   settings.outputs.fan_height = fan_height;
+  settings.outputs.png_compression =
+      png_compression == "none" ? sonar::PngCompression::None : sonar::PngCompression::Huffman;
   settings.threads = threads;
   settings.overwrite = overwrite;
   if (!frames.empty()) settings.frames = sonar::parse_frame_range(frames, "--frames");

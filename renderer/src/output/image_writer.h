@@ -22,7 +22,13 @@ class GrayImageWriter {
   virtual void write(const std::filesystem::path& path, const GrayImage& image) const = 0;
 };
 
-std::unique_ptr<GrayImageWriter> make_png_writer();
+// PNG compression. Huffman (the default): zlib's Huffman coding alone,
+// without LZ77 matching or row filters, which frames of sonar noise cannot
+// use: files about 26 % smaller than stored. None: stored deflate blocks,
+// three to four times faster to write, for files 35 % larger.
+enum class PngCompression { Huffman, None };
+
+std::unique_ptr<GrayImageWriter> make_png_writer(PngCompression compression = PngCompression::Huffman);
 
 // What goes into a frame's layer file. Null members are left out.
 struct FrameLayers {

@@ -15,10 +15,9 @@ namespace {
 
 // Frames are written hundreds per second and are mostly noise, which LZ77
 // matching cannot shorten: Huffman coding alone, without row filters, gives
-// the size of zlib level 1 (about 30 % below stored) in 60 % of its time on
+// the size of zlib level 1 (about 26 % below stored) in 60 % of its time on
 // 512 x 96 frames of the paper's noise. OpenImageIO does not expose the zlib
 // strategy, hence libpng directly.
-constexpr int kStrategy = Z_HUFFMAN_ONLY;
 
 struct ErrorText {
   char text[256] = "";
@@ -40,6 +39,8 @@ void flush(png_structp) {}
 
 class PngWriter final : public GrayImageWriter {
  public:
+  explicit PngWriter(PngCompression compression) : compression_(compression) {}
+
   std::string extension() const override { return ".png"; }
 
   void write(const std::filesystem::path& path, const GrayImage& image) const override {
@@ -52,7 +53,9 @@ class PngWriter final : public GrayImageWriter {
   }
 
  private:
-  static std::string encode(const std::filesystem::path& path, const GrayImage& image) {
+  PngCompression compression_;
+
+  std::string encode(const std::filesystem::path& path, const GrayImage& image) const {
     std::string bytes;
     bytes.reserve(image.pixels.size() + image.pixels.size() / 8 + 1024);
     ErrorText error;
@@ -73,7 +76,10 @@ class PngWriter final : public GrayImageWriter {
     png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
                  PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
-    png_set_compression_strategy(png, kStrategy);
+    if (compression_ == PngCompression::None)
+      png_set_compression_level(png, Z_NO_COMPRESSION);
+    else
+      png_set_compression_strategy(png, Z_HUFFMAN_ONLY);
     png_write_info(png, info);
     for (int row = 0; row < image.height; ++row)
       png_write_row(png, image.pixels.data() + static_cast<std::size_t>(row) * image.width);
@@ -85,6 +91,8 @@ class PngWriter final : public GrayImageWriter {
 
 }  // namespace
 
-std::unique_ptr<GrayImageWriter> make_png_writer() { return std::make_unique<PngWriter>(); }
+std::unique_ptr<GrayImageWriter> make_png_writer(PngCompression compression) {
+  return std::make_unique<PngWriter>(compression);
+}
 
 }  // namespace sonar

@@ -39,7 +39,7 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
                        : std::vector<char>{}),
       caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
-      image_writer_(make_png_writer()),
+      image_writer_(make_png_writer(outputs.png_compression)),
       layer_writer_(outputs.layers ? make_exr_writer() : nullptr) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
   if (outputs_.fan)

@@ -22,6 +22,7 @@ struct FrameOutputs {
   bool layers = false;  // multi-layer EXR of the ray layers and the float images
   bool fan = false;     // Cartesian fan PNG
   int fan_height = 0;   // pixels; 0 = as many as range bins
+  PngCompression png_compression = PngCompression::Huffman;  // polar and fan PNGs
 };
 
 // Per-thread working memory, reused from frame to frame.

@@ -141,7 +141,10 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   manifest["ground_truth"] = run_names.poses;
   manifest["sonar_description"] = run_names.sonar;
   if (settings.frames) manifest["frame_range"] = range_text(settings.frames);
-  manifest["outputs"] = {{"polar_png", true}, {"fan_png", settings.outputs.fan}, {"layers_exr", settings.outputs.layers}};
+  manifest["outputs"] = {{"polar_png", true},
+                         {"fan_png", settings.outputs.fan},
+                         {"layers_exr", settings.outputs.layers},
+                         {"png_compression", settings.outputs.png_compression == PngCompression::None ? "none" : "huffman"}};
   if (settings.outputs.layers) {
     const LayerRequest& req = renderer.layer_request();
     nlohmann::json channels = {"range", "hit"};

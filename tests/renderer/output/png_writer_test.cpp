@@ -55,6 +55,20 @@ TEST_F(PngWriter, RoundTripIsExact) {
   EXPECT_EQ(entries(dir_), std::set<std::string>{"frame_000001.png"});  // no temporary left
 }
 
+TEST_F(PngWriter, StoredRoundTripIsExactAndHoldsEveryByte) {
+  // Without compression the file holds every pixel byte plus each row's
+  // filter byte, so it is at least that long; Huffman coding of the same
+  // image is shorter (a pattern of repeating byte values).
+  const GrayImage image = test_pattern(96, 512, 5);
+  const fs::path stored = dir_ / "stored.png", huffman = dir_ / "huffman.png";
+  make_png_writer(PngCompression::None)->write(stored, image);
+  make_png_writer(PngCompression::Huffman)->write(huffman, image);
+  expect_same(read_back(stored), image);
+  expect_same(read_back(huffman), image);
+  EXPECT_GE(fs::file_size(stored), static_cast<std::uintmax_t>(97 * 512));
+  EXPECT_LT(fs::file_size(huffman), fs::file_size(stored));
+}
+
 TEST_F(PngWriter, OverwritesAnExistingFile) {
   const auto writer = make_png_writer();
   const fs::path path = dir_ / "frame.png";

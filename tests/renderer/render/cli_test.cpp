@@ -9,6 +9,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
+#include <vector>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -95,6 +97,32 @@ TEST_F(Cli, RendersTheBundledExample) {
   EXPECT_EQ(exr->spec().height, 512);
   EXPECT_NE(exr->spec().channelindex("intensity"), -1);
   exr->close();
+}
+
+TEST_F(Cli, StoredPngsHoldTheSamePixels) {
+  // --png-compression none: the same image, stored (every pixel byte plus a
+  // filter byte per row), and the manifest says so.
+  ASSERT_EQ(run(example_args("--frames 140:141")).exit_code, 0);
+  const fs::path huffman = dir_ / "huffman.png";
+  fs::rename(dir_ / "out" / "frame_000140.png", huffman);
+  const CliRun r = run(example_args("--frames 140:141 --overwrite --png-compression none"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const fs::path stored = dir_ / "out" / "frame_000140.png";
+  EXPECT_GE(fs::file_size(stored), static_cast<std::uintmax_t>(97 * 512));
+  EXPECT_LT(fs::file_size(huffman), fs::file_size(stored));
+  auto pixels = [](const fs::path& path) {
+    auto in = OIIO::ImageInput::open(path.string());
+    std::vector<unsigned char> p(96 * 512);
+    EXPECT_TRUE(in && in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT8, p.data()));
+    return p;
+  };
+  EXPECT_EQ(pixels(stored), pixels(huffman));
+  std::ifstream manifest(dir_ / "out" / "manifest_frames_140-141.json");
+  const std::string text((std::istreambuf_iterator<char>(manifest)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"png_compression\": \"none\""), std::string::npos) << text;
+  const CliRun bad = run(example_args("--frames 140:141 --overwrite --png-compression zip"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("--png-compression"), std::string::npos) << bad.out;
 }
 
 TEST_F(Cli, ListsPresets) {
