@@ -38,6 +38,16 @@ class MakeDatasetTest(unittest.TestCase):
             self.assertEqual(again.returncode, 1)
             self.assertIn("already exists", again.stderr)
             self.assertEqual((images / "frame_000001.png").read_bytes(), before)
+            # Stored PNGs: the same pixels in a larger file (every byte, plus a filter byte per row).
+            stored = run("--texture", "photo_rock", "--trajectory", "rotation", "--limit", "2", "--out", str(out),
+                         "--overwrite", "--png-compression", "none")
+            self.assertEqual(stored.returncode, 0, stored.stderr)
+            after = (images / "frame_000001.png").read_bytes()
+            self.assertGreaterEqual(len(after), 97 * 512)
+            self.assertGreater(len(after), len(before))
+            from PIL import Image  # noqa: E402 (only this check needs it)
+            import io
+            self.assertEqual(Image.open(io.BytesIO(after)).tobytes(), Image.open(io.BytesIO(before)).tobytes())
 
 
 if __name__ == "__main__":
