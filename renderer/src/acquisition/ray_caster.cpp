@@ -186,6 +186,12 @@ struct RayCaster::Impl {
     Imath::M33d rotation;  // body -> world
     V3f org;               // sensor position relative to `origin`
     float tfar;
+    // A body-frame direction in the world (Imath matrices act on row
+    // vectors: world = body * M).
+    V3f world(const V3f& body) const {
+      const V3d d = V3d(body.x, body.y, body.z) * rotation;
+      return V3f(static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z));
+    }
   };
 
   Frame frame_for(const Pose& pose, float tfar) const {
@@ -230,15 +236,13 @@ struct RayCaster::Impl {
       const std::size_t i = (row0 + static_cast<std::size_t>(std::min(k, pk.count - 1))) * cols + col;
       pk.index[k] = i;
       pk.valid[k] = k < pk.count ? -1 : 0;
-      // Imath matrices act on row vectors: world = body * M.
-      const V3f& b = pattern.directions[i];
-      const V3d d = V3d(b.x, b.y, b.z) * f.rotation;
+      const V3f d = f.world(pattern.directions[i]);
       ray.org_x[k] = f.org.x;
       ray.org_y[k] = f.org.y;
       ray.org_z[k] = f.org.z;
-      ray.dir_x[k] = static_cast<float>(d.x);
-      ray.dir_y[k] = static_cast<float>(d.y);
-      ray.dir_z[k] = static_cast<float>(d.z);
+      ray.dir_x[k] = d.x;
+      ray.dir_y[k] = d.y;
+      ray.dir_z[k] = d.z;
       ray.tnear[k] = 0.0f;
       ray.tfar[k] = f.tfar;
       ray.mask[k] = 0xFFFFFFFFu;
@@ -485,15 +489,14 @@ std::size_t RayCaster::cast_bare_single(const Pose& pose, const RayPattern& patt
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          const V3f& b = pattern.directions[i];
-          const V3d d = V3d(b.x, b.y, b.z) * f.rotation;
+          const V3f d = f.world(pattern.directions[i]);
           RTCRayHit rh;
           rh.ray.org_x = f.org.x;
           rh.ray.org_y = f.org.y;
           rh.ray.org_z = f.org.z;
-          rh.ray.dir_x = static_cast<float>(d.x);
-          rh.ray.dir_y = static_cast<float>(d.y);
-          rh.ray.dir_z = static_cast<float>(d.z);
+          rh.ray.dir_x = d.x;
+          rh.ray.dir_y = d.y;
+          rh.ray.dir_z = d.z;
           rh.ray.tnear = 0.0f;
           rh.ray.tfar = f.tfar;
           rh.ray.mask = 0xFFFFFFFFu;
