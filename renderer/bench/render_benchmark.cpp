@@ -171,10 +171,6 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   fs::remove_all(out);
 }
 
-void BM_BareEmbreeSingle(benchmark::State& state, const char* preset, bool packets) {
-  BM_BareEmbree(state, preset, packets);
-}
-
 // Keeps each benchmark's frames/s to print the ratio at the end.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
@@ -193,7 +189,7 @@ BENCHMARK_CAPTURE(BM_BareEmbree, Paper, "didson300_paper", true)->Unit(benchmark
 BENCHMARK_CAPTURE(BM_Renderer, Paper, "didson300_paper")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_BareEmbree, Default, "didson300", true)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Default, "didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK_CAPTURE(BM_BareEmbreeSingle, Paper, "didson300_paper", false)
+BENCHMARK_CAPTURE(BM_BareEmbree, PaperOneRayAtATime, "didson300_paper", false)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
@@ -233,7 +229,7 @@ int main(int argc, char** argv) {
                   r->second, b->second, r->second / b->second, std::thread::hardware_concurrency());
   }
   const auto r = reporter.rates.find("BM_Renderer/Paper");
-  const auto s = reporter.rates.find("BM_BareEmbreeSingle/Paper");
+  const auto s = reporter.rates.find("BM_BareEmbree/PaperOneRayAtATime");
   if (r != reporter.rates.end() && s != reporter.rates.end() && s->second > 0)
     std::printf("Paper    renderer %.1f frames/s, bare Embree one ray at a time (rtcIntersect1) %.1f frames/s, ratio %.3f\n",
                 r->second, s->second, r->second / s->second);
