@@ -181,16 +181,18 @@ struct RayCaster::Impl {
     if (device) rtcReleaseDevice(device);
   }
 
-  // World-frame ray set-up for ray i of the pattern.
+  // World-frame ray set-up of one frame.
   struct Frame {
     Imath::M33d rotation;  // body -> world
+    float r[3][3];         // the same in float, for the packet set-up loop
     V3f org;               // sensor position relative to `origin`
     float tfar;
     // A body-frame direction in the world (Imath matrices act on row
-    // vectors: world = body * M).
+    // vectors: world = body * M), as cast_packet computes it.
     V3f world(const V3f& body) const {
-      const V3d d = V3d(body.x, body.y, body.z) * rotation;
-      return V3f(static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(d.z));
+      return V3f(body.x * r[0][0] + body.y * r[1][0] + body.z * r[2][0],
+                 body.x * r[0][1] + body.y * r[1][1] + body.z * r[2][1],
+                 body.x * r[0][2] + body.y * r[1][2] + body.z * r[2][2]);
     }
   };
 
@@ -200,6 +202,8 @@ struct RayCaster::Impl {
     if (n > 0.0) q /= n;
     Frame f;
     f.rotation = q.toMatrix33();
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) f.r[a][b] = static_cast<float>(f.rotation[a][b]);
     const V3d o = pose.position - origin;
     f.org = V3f(static_cast<float>(o.x), static_cast<float>(o.y), static_cast<float>(o.z));
     f.tfar = tfar;
@@ -231,23 +235,35 @@ struct RayCaster::Impl {
     const std::size_t rows = static_cast<std::size_t>(pattern.rows);
     pk.count = static_cast<int>(std::min<std::size_t>(kPacket, rows - row0));
     RTCRay16& ray = pk.rh.ray;
+    // The lanes' body directions first (strided reads down the column), then
+    // the set-up itself in loops over the lanes that the compiler vectorises.
+    float bx[kPacket], by[kPacket], bz[kPacket];
     for (int k = 0; k < kPacket; ++k) {
       // Lanes past the column's end repeat its last ray, masked off.
       const std::size_t i = (row0 + static_cast<std::size_t>(std::min(k, pk.count - 1))) * cols + col;
       pk.index[k] = i;
       pk.valid[k] = k < pk.count ? -1 : 0;
-      const V3f d = f.world(pattern.directions[i]);
+      const V3f& d = pattern.directions[i];
+      bx[k] = d.x;
+      by[k] = d.y;
+      bz[k] = d.z;
+    }
+    for (int k = 0; k < kPacket; ++k) {
+      ray.dir_x[k] = bx[k] * f.r[0][0] + by[k] * f.r[1][0] + bz[k] * f.r[2][0];
+      ray.dir_y[k] = bx[k] * f.r[0][1] + by[k] * f.r[1][1] + bz[k] * f.r[2][1];
+      ray.dir_z[k] = bx[k] * f.r[0][2] + by[k] * f.r[1][2] + bz[k] * f.r[2][2];
+    }
+    for (int k = 0; k < kPacket; ++k) {
       ray.org_x[k] = f.org.x;
       ray.org_y[k] = f.org.y;
       ray.org_z[k] = f.org.z;
-      ray.dir_x[k] = d.x;
-      ray.dir_y[k] = d.y;
-      ray.dir_z[k] = d.z;
       ray.tnear[k] = 0.0f;
       ray.tfar[k] = f.tfar;
+      ray.time[k] = 0.0f;
+    }
+    for (int k = 0; k < kPacket; ++k) {
       ray.mask[k] = 0xFFFFFFFFu;
       ray.flags[k] = 0;
-      ray.time[k] = 0.0f;
       pk.rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       pk.rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
       pk.rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
