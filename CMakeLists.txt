@@ -44,6 +44,15 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# libcsv (libcsv-dev) ships neither a CMake config nor a pkg-config file.
+find_path(LIBCSV_INCLUDE_DIR csv.h)
+find_library(LIBCSV_LIBRARY csv)
+if(NOT LIBCSV_INCLUDE_DIR OR NOT LIBCSV_LIBRARY)
+  message(FATAL_ERROR "libcsv not found: install Debian's libcsv-dev (scripts/setup.sh does)")
+endif()
+add_library(libcsv::libcsv UNKNOWN IMPORTED)
+set_target_properties(libcsv::libcsv PROPERTIES IMPORTED_LOCATION "${LIBCSV_LIBRARY}"
+                                                INTERFACE_INCLUDE_DIRECTORIES "${LIBCSV_INCLUDE_DIR}")
 
 set(SONAR_PRESET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/renderer/presets")
 

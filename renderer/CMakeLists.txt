@@ -19,7 +19,7 @@ sonar_stage(gltf        DEPS sonar_scene TinyGLTF::TinyGLTF stb nlohmann_json::n
 target_include_directories(sonar_gltf PRIVATE /usr/include/stb)
 sonar_stage(sonar       DEPS sonar_common nlohmann_json::nlohmann_json)
 target_compile_definitions(sonar_sonar PUBLIC SONAR_PRESET_DIR="${SONAR_PRESET_DIR}")
-sonar_stage(trajectory  DEPS sonar_common Imath::Imath)
+sonar_stage(trajectory  DEPS sonar_common Imath::Imath libcsv::libcsv)
 sonar_stage(acquisition DEPS sonar_scene sonar_sonar sonar_trajectory embree TBB::tbb)
 sonar_stage(imaging     DEPS sonar_acquisition sonar_sonar)
 sonar_stage(output      DEPS sonar_imaging PNG::PNG OpenImageIO::OpenImageIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)

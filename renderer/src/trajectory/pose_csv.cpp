@@ -16,6 +16,7 @@
 
 #include "common/error.h"
 #include "common/input_file.h"
+#include "trajectory/csv_records.h"
 
 namespace sonar {
 namespace {
@@ -35,33 +36,11 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  for (;;) {
-    const auto comma = line.find(',');
-    fields.push_back(trim(line.substr(0, comma)));
-    if (comma == std::string_view::npos) return fields;
-    line.remove_prefix(comma + 1);
-  }
-}
-
-std::vector<std::string_view> split_lines(std::string_view text) {
-  std::vector<std::string_view> lines;
-  while (!text.empty()) {
-    const auto nl = text.find('\n');
-    lines.push_back(text.substr(0, nl));
-    if (nl == std::string_view::npos) break;
-    text.remove_prefix(nl + 1);
-  }
-  return lines;
-}
-
 // One data row's fields, with errors located at "line N, column <name>".
 class RowReader {
  public:
-  RowReader(const std::string& path, std::size_t line_number, const std::vector<std::string_view>& fields,
-            const std::array<std::size_t, kColumnCount>& index)
-      : path_(path), line_(line_number), fields_(fields), index_(index) {}
+  RowReader(const std::string& path, const CsvRecord& record, const std::array<std::size_t, kColumnCount>& index)
+      : path_(path), line_(record.line), fields_(record.fields), index_(index) {}
 
   double real(Column c) const {
     const double v = number<double>(c, "a number");
@@ -92,30 +71,39 @@ class RowReader {
     return v;
   }
 
-  // A field quoted in a message, cut short so that the message stays readable.
+  // A field quoted in a message, cut short so that the message stays
+  // readable, and on one line (a quoted field may hold line breaks).
   static std::string quoted(std::string_view s) {
-    return "'" + std::string(s.substr(0, 40)) + (s.size() > 40 ? "...'" : "'");
+    std::string out = "'";
+    for (const char c : s.substr(0, 40)) {
+      if (c == '\n') out += "\\n";
+      else if (c == '\r') out += "\\r";
+      else if (static_cast<unsigned char>(c) < 0x20) out += '?';
+      else out += c;
+    }
+    return out + (s.size() > 40 ? "...'" : "'");
   }
 
   std::string location() const { return "line " + std::to_string(line_); }
-  std::string_view text(Column c) const { return fields_[index_[c]]; }
+  std::string_view text(Column c) const { return trim(fields_[index_[c]]); }
 
   const std::string& path_;
   std::size_t line_;
-  const std::vector<std::string_view>& fields_;
+  const std::vector<std::string>& fields_;
   const std::array<std::size_t, kColumnCount>& index_;
 };
 
 // Where each required column sits in the header; extra columns are ignored.
-std::array<std::size_t, kColumnCount> find_columns(const std::string& path, const std::vector<std::string_view>& header) {
+std::array<std::size_t, kColumnCount> find_columns(const std::string& path, const CsvRecord& header) {
   constexpr std::size_t kAbsent = std::size_t(-1);
   std::array<std::size_t, kColumnCount> index;
   index.fill(kAbsent);
-  for (std::size_t i = 0; i < header.size(); ++i) {
+  const std::string where = "line " + std::to_string(header.line);
+  for (std::size_t i = 0; i < header.fields.size(); ++i) {
     for (std::size_t c = 0; c < kColumnCount; ++c) {
-      if (header[i] != kColumnNames[c]) continue;
+      if (trim(header.fields[i]) != kColumnNames[c]) continue;
       if (index[c] != kAbsent)
-        throw InputError(path, "line 1", std::string("column ") + kColumnNames[c] + " appears twice");
+        throw InputError(path, where, std::string("column ") + kColumnNames[c] + " appears twice");
       index[c] = i;
     }
   }
@@ -127,7 +115,7 @@ std::array<std::size_t, kColumnCount> find_columns(const std::string& path, cons
     ++count;
   }
   if (count > 0)
-    throw InputError(path, "line 1", (count == 1 ? "missing column " : "missing columns ") + missing);
+    throw InputError(path, where, (count == 1 ? "missing column " : "missing columns ") + missing);
   return index;
 }
 
@@ -160,26 +148,28 @@ Pose read_pose(const RowReader& row) {
 Trajectory load_pose_csv(const std::string& path) {
   std::string text = read_input_file(path, "pose CSV file");
   if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // spreadsheets write a UTF-8 byte order mark
-  const std::vector<std::string_view> lines = split_lines(text);
-  if (lines.empty() || trim(lines[0]).empty())
+  const CsvText csv = read_csv_records(path, text);
+  if (csv.records.empty() || csv.records[0].line != 1)
     throw InputError(path, "line 1", "expected a header row (frame,time_s,x,y,z,qw,qx,qy,qz), found an empty line");
 
-  const std::vector<std::string_view> header = split_fields(lines[0]);
+  const CsvRecord& header = csv.records[0];
   const auto index = find_columns(path, header);
-
+  if (csv.records.size() == 1)
+    throw InputError(path, "line " + std::to_string(header.line + 1), "no pose rows after the header");
   // Blank lines are tolerated at the end of the file only.
-  std::size_t last = lines.size();
-  while (last > 1 && trim(lines[last - 1]).empty()) --last;
-  if (last == 1) throw InputError(path, "line 2", "no pose rows after the header");
+  for (const std::size_t blank : csv.blank_lines)
+    if (blank < csv.records.back().line)
+      throw InputError(path, "line " + std::to_string(blank),
+                       "blank line between pose rows (blank lines may only end the file)");
 
   Trajectory t;
-  t.poses.reserve(last - 1);
-  for (std::size_t i = 1; i < last; ++i) {
-    const std::size_t line_number = i + 1;
-    const std::vector<std::string_view> fields = split_fields(lines[i]);
-    const RowReader row(path, line_number, fields, index);
-    if (fields.size() != header.size())
-      row.fail("has " + std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
+  t.poses.reserve(csv.records.size() - 1);
+  for (std::size_t i = 1; i < csv.records.size(); ++i) {
+    const CsvRecord& record = csv.records[i];
+    const RowReader row(path, record, index);
+    if (record.fields.size() != header.fields.size())
+      row.fail("has " + std::to_string(record.fields.size()) + " fields, the header has " +
+               std::to_string(header.fields.size()));
     Pose p = read_pose(row);
     if (!t.poses.empty() && p.frame <= t.poses.back().frame)
       row.fail(kFrame, "frame " + std::to_string(p.frame) + " does not follow frame " +

@@ -7,8 +7,9 @@
 
 namespace sonar {
 
-// Surrounding whitespace, CRLF line ends, a UTF-8 byte order mark and blank
-// lines at the end are tolerated. Quaternions are normalised; one that is
+// Read as RFC 4180 CSV (csv_records.h): quoted fields, surrounding
+// whitespace, CRLF line ends, a UTF-8 byte order mark and blank lines at the
+// end are tolerated; malformed quoting is an error naming line and character. Quaternions are normalised; one that is
 // already unit to rounding is kept bit for bit, so a written trajectory reads
 // back exactly. Throws InputError(path, "line N" [+ ", column qx"], message)
 // for a missing or empty file, a header without data rows, a missing or

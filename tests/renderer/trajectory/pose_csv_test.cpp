@@ -220,6 +220,44 @@ TEST(PoseCsv, BlankLineInsideTheDataIsAnError) {
   EXPECT_EQ(e.location(), "line 3");
 }
 
+TEST(PoseCsv, QuotedHeaderAndFieldsAsSpreadsheetsWriteThem) {
+  // Every field quoted (as by Python's csv.QUOTE_ALL), blanks inside the
+  // quotes, and an extra column whose text holds a comma, quotes and a line
+  // break: the row after it is still located on its own line.
+  const std::string text =
+      "\"frame\",\"time_s\",\"x\",\"y\",\"z\",\"qw\",\"qx\",\"qy\",\"qz\",\"note\"\n"
+      "\"7\",\" 0.5 \",\"1\",\"2\",\"3\",\"1\",\"0\",\"0\",\"0\",\"dive 1, \"\"start\"\"\nsecond line\"\n"
+      "8,1,1,2,3,1,0,0,0,plain\n";
+  const Trajectory t = load_pose_csv(write_csv("quoted.csv", text));
+  ASSERT_EQ(t.poses.size(), 2u);
+  EXPECT_EQ(t.poses[0].frame, 7);
+  EXPECT_EQ(t.poses[0].time_s, 0.5);
+  EXPECT_EQ(t.poses[0].position, Imath::V3d(1, 2, 3));
+  EXPECT_EQ(t.poses[1].frame, 8);
+
+  const InputError e = load_error("quoted_bad.csv", text + "9,1,1,2,3,1,0,0,x,\"\"\n");
+  EXPECT_EQ(e.location(), "line 5, column qz") << e.what();
+}
+
+TEST(PoseCsv, MalformedQuotingNamesLineAndCharacter) {
+  const InputError e = load_error("quote.csv", std::string(kHeader) + "0,0,0,0,0,1,0,0,0\n2,0,0,0,0,1,0,q\"x,0\n");
+  EXPECT_EQ(e.location(), "line 3");
+  EXPECT_NE(e.message().find("malformed quoting at character 16"), std::string::npos) << e.what();
+}
+
+TEST(PoseCsv, UnclosedQuoteNamesTheLineItOpensOn) {
+  const InputError e =
+      load_error("open.csv", std::string(kHeader) + "0,\"0,0,0,0,1,0,0,0\n1,0,0,0,0,1,0,0,0\n");
+  EXPECT_EQ(e.location(), "line 2");
+  EXPECT_NE(e.message().find("never closed"), std::string::npos) << e.what();
+}
+
+TEST(PoseCsv, LineBreakInANumberFieldIsShownEscaped) {
+  const InputError e = load_error("break.csv", std::string(kHeader) + "0,\"1\n2\",0,0,0,1,0,0,0\n");
+  EXPECT_EQ(e.location(), "line 2, column time_s");
+  EXPECT_EQ(e.message(), "'1\\n2' is not a number");
+}
+
 TEST(PoseCsv, ErrorReadsAsOneLine) {
   const std::string path = write_csv("one.csv", std::string(kHeader) + "0,0,0,0,0,1,0,0,0\n1,0,0,0,0,1,0,0,0\n"
                                                                           "2,0,0,0,0,1,0,0,0\n3,0,0,0,0,1,0,0,0\n"
