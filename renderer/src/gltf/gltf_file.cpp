@@ -4,10 +4,12 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -91,13 +93,57 @@ GlbChunks check_glb_layout(const std::string& path, const std::vector<unsigned c
   return chunks;
 }
 
-// Image loader for tinygltf: keeps the encoded bytes and decodes nothing, so
-// that images no material uses cost no decoding. Images in a bufferView are
-// read from the (validated) buffer later instead.
+// Image loader for tinygltf: keeps the encoded bytes of embedded images and
+// decodes nothing, so that images no material uses cost no decoding. Images
+// in a bufferView are read from the (validated) buffer later instead, and
+// external image files by decode_image (tinygltf only saw a stand-in for them).
 bool keep_encoded_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
                         const unsigned char* bytes, int size, void*) {
-  if (image->bufferView < 0 && bytes != nullptr && size > 0) image->image.assign(bytes, bytes + size);
+  if (image->bufferView < 0 && image->uri.empty() && bytes != nullptr && size > 0)
+    image->image.assign(bytes, bytes + size);
   return true;
+}
+
+// The files tinygltf would read for external images: the scene's folder and
+// tinygltf's own fallback, ".", joined with the URI decoded as tinygltf 2.7
+// decodes it ('+' as a space as well as %XX escapes).
+std::unordered_set<std::string> external_image_files(std::string_view json, const std::string& base_dir) {
+  std::unordered_set<std::string> files;
+  if (json.find("\"images\"") == std::string_view::npos) return files;
+  const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return files;
+  const auto images = doc.find("images");
+  if (images == doc.end() || !images->is_array()) return files;
+  const auto join = [](const std::string& dir, const std::string& name) {
+    return dir.empty() ? name : dir.back() == '/' ? dir + name : dir + "/" + name;
+  };
+  for (const auto& image : *images) {
+    if (!image.is_object() || image.contains("bufferView")) continue;
+    const auto uri = image.find("uri");
+    if (uri == image.end() || !uri->is_string()) continue;
+    std::string name = uri->get<std::string>();
+    if (name.empty() || name.rfind("data:", 0) == 0) continue;
+    std::replace(name.begin(), name.end(), '+', ' ');
+    name = percent_decoded(name);
+    files.insert(join(base_dir, name));
+    files.insert(join(".", name));
+  }
+  return files;
+}
+
+// File callbacks for tinygltf: buffers are read; external images get a
+// one-byte stand-in, and whether a file exists is asked without opening it.
+bool file_exists(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
+bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* images) {
+  if (static_cast<const std::unordered_set<std::string>*>(images)->count(path)) {
+    out->assign(1, 0);
+    return true;
+  }
+  return tinygltf::ReadWholeFile(out, err, path, nullptr);
 }
 
 std::int64_t size_on_disk(const std::filesystem::path& p) {
@@ -113,21 +159,6 @@ std::int64_t base64_payload_size(const std::string& uri) {
   std::int64_t pad = 0;
   for (auto it = uri.rbegin(); it != uri.rend() && *it == '=' && pad < 2; ++it) ++pad;
   return n / 4 * 3 - pad;
-}
-
-// "a%20b.bin" -> "a b.bin", as tinygltf reads external files.
-std::string percent_decoded(const std::string& uri) {
-  std::string out;
-  for (std::size_t i = 0; i < uri.size(); ++i) {
-    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
-        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
-      out += static_cast<char>(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
-      i += 2;
-    } else {
-      out += uri[i];
-    }
-  }
-  return out;
 }
 
 // tinygltf failed: find the element at fault ourselves so that the message
@@ -184,10 +215,31 @@ bool extension_is_supported(const std::string& name) {
 
 }  // namespace
 
+std::string percent_decoded(const std::string& uri) {
+  std::string out;
+  for (std::size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+      out += static_cast<char>(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+std::filesystem::path uri_file(const std::string& scene, const std::string& uri) {
+  return std::filesystem::path(scene).parent_path() / percent_decoded(uri);
+}
+
 tinygltf::Model parse_gltf_file(const std::string& path) {
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(&keep_encoded_bytes, nullptr);
+  std::unordered_set<std::string> image_files;
+  parser.SetFsCallbacks({&file_exists, &tinygltf::ExpandFilePath, &read_unless_image, &tinygltf::WriteWholeFile,
+                         &image_files});
   tinygltf::Model model;
   {
     // The file's bytes are dropped as soon as tinygltf has its own copy.
@@ -200,6 +252,8 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
                             // matters depends on whether a material uses them, decided later.
     if (has_glb_magic(bytes)) {
       const GlbChunks chunks = check_glb_layout(path, bytes);
+      image_files = external_image_files(
+          std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length), base_dir);
       if (!parser.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), size, base_dir)) {
         diagnose(path, std::string(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length),
                  chunks.bin_length);
@@ -215,6 +269,7 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
         rewritten = take_data_uris(path, std::string_view(text, bytes.size()), embedded);
       const char* json = rewritten.empty() ? text : rewritten.data();
       const std::size_t json_size = rewritten.empty() ? bytes.size() : rewritten.size();
+      image_files = external_image_files(std::string_view(json, json_size), base_dir);
       if (!parser.LoadASCIIFromString(&model, &err, &warn, json, static_cast<unsigned>(json_size), base_dir)) {
         diagnose(path, std::string(json, json_size), -1);
         throw InputError(path, "", one_line(err));

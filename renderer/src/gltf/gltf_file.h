@@ -1,7 +1,9 @@
 #pragma once
 // Reading a .gltf/.glb file into tinygltf's document model, with one-line
-// errors naming the file. Images are not decoded here: only their encoded
-// bytes are kept (see gltf_materials.h for which ones are ever decoded).
+// errors naming the file. Images are not decoded here: the encoded bytes of
+// embedded ones are kept, and external image files are not even read (see
+// gltf_materials.h for which images are ever read and decoded).
+#include <filesystem>
 #include <string>
 
 #include <tiny_gltf.h>
@@ -9,5 +11,12 @@
 namespace sonar::gltf {
 
 tinygltf::Model parse_gltf_file(const std::string& path);
+
+// A URI reference as a relative file path: %XX escapes decoded (RFC 3986;
+// "a%20b.bin" -> "a b.bin", while '+' stays '+').
+std::string percent_decoded(const std::string& uri);
+
+// The file an external image or buffer URI of the scene file `scene` names.
+std::filesystem::path uri_file(const std::string& scene, const std::string& uri);
 
 }  // namespace sonar::gltf

@@ -1,13 +1,20 @@
 #include "gltf/gltf_images.h"
 
 #include <array>
+#include <cerrno>
 #include <climits>
 #include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <vector>
 
 #include <stb_image.h>
 
 #include "gltf/gltf_accessors.h"
+#include "gltf/gltf_file.h"
 #include "scene/texture.h"
 
 namespace sonar::gltf {
@@ -60,12 +67,24 @@ Texture decode_image(const Context& ctx, int index, TextureRole role) {
   tex.name = image_label(img, index);
   const unsigned char* bytes = img.image.data();
   std::size_t size = img.image.size();
+  std::vector<unsigned char> file;  // an external image, read now that a material samples it
   if (img.bufferView >= 0) {
     const Bytes view = buffer_view_bytes(ctx, img.bufferView, tex.name);
     bytes = view.data;
     size = view.size;
+  } else if (!img.uri.empty()) {
+    const std::filesystem::path p = uri_file(ctx.path, img.uri);
+    std::ifstream in(p, std::ios::binary);
+    std::error_code ec;
+    if (!in || std::filesystem::is_directory(p, ec))
+      ctx.fail(tex.name, "cannot read the image file " + p.string() + (in ? "" : std::string(": ") + std::strerror(errno)));
+    file.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (in.bad()) ctx.fail(tex.name, "cannot read the image file " + p.string());
+    bytes = file.data();
+    size = file.size();
+    if (size == 0) ctx.fail(tex.name, "the image file " + p.string() + " is empty");
   }
-  if (size == 0) ctx.fail(tex.name, img.uri.empty() ? "no image data" : "cannot read the image file");
+  if (size == 0) ctx.fail(tex.name, "no image data");
   if (size > static_cast<std::size_t>(INT_MAX)) ctx.fail(tex.name, "image data over 2 GiB");
 
   const int len = static_cast<int>(size);

@@ -1,5 +1,13 @@
 // Materials, textures and samplers of loaded glTF scenes.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <fstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -158,6 +166,60 @@ TEST(GltfMaterial, UnusedImagesAndMaterialsAreNotDecoded) {
     ASSERT_EQ(s.textures.size(), 1u);
     EXPECT_EQ(s.textures[0].width, 2);
   }
+}
+
+// An external image file that no material samples is not even opened: the
+// file is a FIFO, whose open for reading blocks until a writer comes. A
+// watcher thread plays the writer whenever a reader waits (an open for
+// writing without blocking succeeds only then), so that a loader that opens
+// the file fails this test instead of hanging it.
+TEST(GltfMaterial, UnusedExternalImageFilesAreNotOpened) {
+  for (GltfLayout layout : {GltfLayout::ExternalBin, GltfLayout::Glb}) {
+    test::TempDir dir;
+    GltfWriter w;
+    const int unused = w.add_texture(w.add_image({}, "huge_photo.png"));
+    w.add_material({"visual only", 1.0, {unused}});
+    const int good = w.add_texture(w.add_image(test::checkerboard_png(2, 2, 1, 0, 255), "sand.png"));
+    w.add_node(w.add_mesh({test::flat_quad(1, 1, 0, w.add_material({"used", 1.0, {good}}))}));
+    const std::string fifo = (dir.path() / "huge_photo.png").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const std::string path = w.write(dir.path(), "scene", layout);
+    std::atomic<bool> done{false}, opened{false};
+    std::thread watcher([&] {
+      while (!done) {
+        const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+        if (fd >= 0) {
+          opened = true;
+          ::close(fd);  // the reader sees an empty file
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+    Scene s;
+    try {
+      s = load_gltf_scene(path).scene;
+    } catch (...) {
+    }
+    done = true;
+    watcher.join();
+    EXPECT_FALSE(opened) << "the unused image file was opened";
+    ASSERT_EQ(s.textures.size(), 1u);
+    EXPECT_EQ(s.textures[0].width, 2);
+  }
+}
+
+// URIs are RFC 3986 references: %20 is a space, '+' is a plus sign.
+TEST(GltfMaterial, ImageUriIsPercentDecoded) {
+  test::TempDir dir;
+  GltfWriter w;
+  const int tex = w.add_texture(w.add_image({}, "sand+1%20b.png"));
+  w.add_node(w.add_mesh({test::flat_quad(1, 1, 0, w.add_material({"", 1.0, {tex}}))}));
+  const std::vector<unsigned char> png = test::checkerboard_png(4, 4, 1, 0, 255);
+  std::ofstream(dir.path() / "sand+1 b.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  const Scene s = load_gltf_scene(w.write(dir.path(), "scene", GltfLayout::ExternalBin)).scene;
+  ASSERT_EQ(s.textures.size(), 1u);
+  EXPECT_EQ(s.textures[0].width, 4);
 }
 
 TEST(GltfMaterial, UsedCorruptImageIsAnError) {
