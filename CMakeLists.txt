@@ -21,7 +21,12 @@ endif()
 # negative arguments, and selections between floats stay branches, which
 # keeps loops such as the noise draws and texture lookups from vectorising.
 # (Floating-point results are not affected: these are not fast-math flags.)
-add_compile_options(-fno-math-errno -fno-trapping-math)
+# Hot loops also get clones for AVX2 and AVX-512 (x86-64-v4) chosen at run
+# time; -ffp-contract=off keeps a*b+c from becoming one fused, differently
+# rounded instruction in the clones whose ISA has FMA, so that every clone
+# gives the same bits as the baseline code and datasets do not depend on the
+# machine that rendered them.
+add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(embree 3 REQUIRED)

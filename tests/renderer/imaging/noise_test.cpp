@@ -5,8 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
+
+#include "imaging/noise_math.h"
 
 namespace sonar {
 namespace {
@@ -129,6 +132,53 @@ TEST(Noise, SeededByFrameAndSeed) {
   EXPECT_EQ(a.pixels, b.pixels);
   EXPECT_NE(a.pixels, c.pixels);
   EXPECT_NE(a.pixels, e.pixels);
+}
+
+// The generator as documented (SplitMix64's finaliser, counter-based), one
+// pixel at a time in plain scalar code. apply_noise draws in vectorised
+// blocks, through an AVX-512 or AVX2 clone where the CPU has one: this pins
+// its bytes to the definition, whatever clone the machine running the test
+// selects (a fused multiply-add creeping into one would change them).
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+TEST(Noise, EveryPixelIsTheDocumentedDrawBitForBit) {
+  IntensityImage im = constant_image(0.0f, 37, 29);  // not a multiple of any block or vector width
+  for (std::size_t i = 0; i < im.values.size(); ++i)
+    if (i % 3 != 0) im.values[i] = static_cast<float>((i * 7919) % 400) * 0.75f;  // 0 .. 299, some above 255
+  for (const NoiseCombine combine : {NoiseCombine::Add, NoiseCombine::Multiply}) {
+    SonarDescription d;
+    d.seed = 12345;
+    d.noise.combine = combine;
+    const std::int64_t frame = 77;
+    FinalImage out;
+    apply_noise(im, d, frame, out);
+    const std::uint64_t key = splitmix(splitmix(d.seed) ^ static_cast<std::uint64_t>(frame));
+    const float top = static_cast<float>(d.max_intensity);
+    const float sigma = static_cast<float>(d.noise.rayleigh_mode - d.noise.rayleigh_offset);
+    const float offset = static_cast<float>(d.noise.rayleigh_offset);
+    const float per_mode = 1.0f / (offset + sigma);
+    std::size_t differing = 0;
+    for (std::size_t i = 0; i < im.values.size(); ++i) {
+      volatile std::uint64_t h = splitmix(key + 0x9E3779B97F4A7C15ull * (i + 1));  // keeps this loop scalar
+      const float a = (static_cast<float>(static_cast<std::int32_t>(h >> 40)) + 0.5f) / 16777216.0f;
+      const float b = (static_cast<float>(static_cast<std::int32_t>((h >> 8) & 0xFFFFFFu)) + 0.5f) / 16777216.0f;
+      const float r = std::sqrt(-2.0f * noise_math::log_positive(a));
+      const float v = im.values[i];
+      float x = v == 0.0f ? static_cast<float>(d.noise.gaussian_mean) +
+                                static_cast<float>(d.noise.gaussian_std) * (r * noise_math::cos_two_pi(b))
+              : combine == NoiseCombine::Add ? v + offset + sigma * r
+                                             : v * ((offset + sigma * r) * per_mode);
+      x = std::min(std::max(x, 0.0f), top);
+      const auto byte = static_cast<std::uint8_t>(x * static_cast<float>(255.0 / d.max_intensity) + 0.5f);
+      differing += out.values[i] != x || out.pixels[i] != byte;
+    }
+    EXPECT_EQ(differing, 0u) << "of " << im.values.size() << " pixels";
+  }
 }
 
 }  // namespace
