@@ -55,6 +55,8 @@ def parse_args(argv):
     p.add_argument("--fan", action="store_true", help="also write Cartesian fan images")
     p.add_argument("--png-compression", choices=("huffman", "none"), default="huffman",
                    help="PNG compression: huffman (smaller files) or none (stored, faster to write)")
+    p.add_argument("--embree-isa", choices=("auto", "sse2", "sse4.2", "avx", "avx2", "avx512"), default="auto",
+                   help="cap on Embree's instruction set, so that machines with different CPUs render alike")
     args = p.parse_args(argv)
     if args.demo:
         args.texture, args.trajectory = DEMO["texture"], DEMO["trajectory"]
@@ -96,7 +98,7 @@ def main(argv=None):
         extra = [flag for flag, on in (("--overwrite", args.overwrite), ("--exr", args.exr), ("--fan", args.fan)) if on]
         if args.threads:
             extra += ["--threads", str(args.threads)]
-        extra += ["--png-compression", args.png_compression]
+        extra += ["--png-compression", args.png_compression, "--embree-isa", args.embree_isa]
         count = len(frames) if window is None else min(args.limit, len(frames))
         print(f"rendering {count} of {len(frames)} frames with {renderer}...")
         renderer_cli.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])

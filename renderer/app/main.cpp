@@ -54,6 +54,11 @@ int run(int argc, char** argv) {
   app.add_option("--png-compression", png_compression,
                  "huffman (default: files ~26 % smaller) or none (stored: PNGs 3-4x faster to write)")
       ->check(CLI::IsMember({"huffman", "none"}));
+  std::string embree_isa = "auto";
+  app.add_option("--embree-isa", embree_isa,
+                 "cap Embree's instruction set (auto, sse2, sse4.2, avx, avx2, avx512): machines with different "
+                 "CPUs then cast alike, e.g. the nodes of a cluster splitting one trajectory")
+      ->check(CLI::IsMember({"auto", "sse2", "sse4.2", "avx", "avx2", "avx512"}));
   app.add_flag("--overwrite", overwrite, "replace an existing dataset in the output folder");
   app.add_flag("-q,--quiet", quiet, "no progress bar, no summary");
   app.add_flag("--list-presets", list, "list the built-in sonar presets and exit");
@@ -77,6 +82,13 @@ int run(int argc, char** argv) {
     }
     return 0;
   }
+  // A cap the CPU lacks would silently give another set's bits.
+  sonar::EmbreeIsa isa = sonar::EmbreeIsa::Auto;
+  sonar::parse_embree_isa(embree_isa, isa);
+  if (isa != sonar::EmbreeIsa::Auto && sonar::embree_isa_used(isa) != isa)
+    throw sonar::InputError("", "--embree-isa " + embree_isa,
+                            std::string("this CPU does not have it (the best it has is ") +
+                                sonar::embree_isa_name(sonar::embree_isa_used(sonar::EmbreeIsa::Auto)) + ")");
   if (!input_dir.empty()) {
     if (!fs::is_directory(input_dir)) throw sonar::InputError(input_dir, "", "--input is not a folder");
     if (scene.empty()) scene = scene_in(input_dir);
@@ -107,6 +119,7 @@ int run(int argc, char** argv) {
       png_compression == "none" ? sonar::PngCompression::None : sonar::PngCompression::Huffman;
   settings.threads = threads;
   settings.overwrite = overwrite;
+  settings.embree_isa = isa;
   if (!frames.empty()) settings.frames = sonar::parse_frame_range(frames, "--frames");
 
   sonar::ProgressBar bar(stderr, !quiet);

@@ -1,4 +1,5 @@
 """One command builds, exports and renders a Fig. 5 dataset (needs Blender and $SONAR_RENDER)."""
+import json
 import os
 import pathlib
 import subprocess
@@ -40,8 +41,10 @@ class MakeDatasetTest(unittest.TestCase):
             self.assertEqual((images / "frame_000001.png").read_bytes(), before)
             # Stored PNGs: the same pixels in a larger file (every byte, plus a filter byte per row).
             stored = run("--texture", "photo_rock", "--trajectory", "rotation", "--limit", "2", "--out", str(out),
-                         "--overwrite", "--png-compression", "none")
+                         "--overwrite", "--png-compression", "none", "--embree-isa", "sse2")
             self.assertEqual(stored.returncode, 0, stored.stderr)
+            manifest = json.loads((images / "manifest_frames_1-3.json").read_text())
+            self.assertEqual(manifest["embree"]["max_isa"], "sse2")
             after = (images / "frame_000001.png").read_bytes()
             self.assertGreaterEqual(len(after), 97 * 512)
             self.assertGreater(len(after), len(before))

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "common/log.h"
 #include "scene/texture.h"
@@ -111,8 +112,11 @@ struct RayCaster::Impl {
 
   std::size_t meshes_cast = 0;
 
-  Impl(const Scene& s, const std::vector<char>* include) : scene(s) {
-    device = rtcNewDevice("threads=0");  // Embree only builds; casting runs on TBB threads
+  Impl(const Scene& s, const std::vector<char>* include, EmbreeIsa isa) : scene(s) {
+    // Embree only builds; casting runs on TBB threads.
+    const std::string config =
+        isa == EmbreeIsa::Auto ? "threads=0" : std::string("threads=0,max_isa=") + embree_isa_name(isa);
+    device = rtcNewDevice(config.c_str());
     if (!device)
       throw std::runtime_error("embree: cannot create device (error " +
                                std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
@@ -272,8 +276,59 @@ struct RayCaster::Impl {
   }
 };
 
-RayCaster::RayCaster(const Scene& scene, const std::vector<char>* cast_meshes)
-    : impl_(std::make_unique<Impl>(scene, cast_meshes)) {}
+RayCaster::RayCaster(const Scene& scene, const std::vector<char>* cast_meshes, EmbreeIsa isa)
+    : impl_(std::make_unique<Impl>(scene, cast_meshes, isa)) {}
+
+namespace {
+
+constexpr std::pair<EmbreeIsa, const char*> kIsaNames[] = {
+    {EmbreeIsa::Auto, "auto"}, {EmbreeIsa::Sse2, "sse2"}, {EmbreeIsa::Sse42, "sse4.2"},
+    {EmbreeIsa::Avx, "avx"},   {EmbreeIsa::Avx2, "avx2"}, {EmbreeIsa::Avx512, "avx512"}};
+
+// Whether the CPU has `isa` as Embree 3 defines it (AVX-512: the Skylake-X
+// set F, CD, DQ, BW and VL; AVX2 with FMA, BMI and LZCNT).
+bool cpu_has(EmbreeIsa isa) {
+  __builtin_cpu_init();
+  switch (isa) {
+    case EmbreeIsa::Avx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") &&
+             __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw") &&
+             __builtin_cpu_supports("avx512vl") && cpu_has(EmbreeIsa::Avx2);
+    case EmbreeIsa::Avx2:
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi") &&
+             __builtin_cpu_supports("bmi2") && cpu_has(EmbreeIsa::Avx);
+    case EmbreeIsa::Avx:
+      return __builtin_cpu_supports("avx") && cpu_has(EmbreeIsa::Sse42);
+    case EmbreeIsa::Sse42:
+      return __builtin_cpu_supports("sse4.2");
+    default:
+      return true;  // SSE2 is part of x86-64
+  }
+}
+
+}  // namespace
+
+const char* embree_isa_name(EmbreeIsa isa) {
+  for (const auto& [value, name] : kIsaNames)
+    if (value == isa) return name;
+  return "auto";
+}
+
+bool parse_embree_isa(const std::string& name, EmbreeIsa& out) {
+  for (const auto& [value, text] : kIsaNames)
+    if (name == text) {
+      out = value;
+      return true;
+    }
+  return false;
+}
+
+EmbreeIsa embree_isa_used(EmbreeIsa cap) {
+  constexpr EmbreeIsa kDescending[] = {EmbreeIsa::Avx512, EmbreeIsa::Avx2, EmbreeIsa::Avx, EmbreeIsa::Sse42};
+  for (EmbreeIsa isa : kDescending)
+    if ((cap == EmbreeIsa::Auto || static_cast<int>(isa) <= static_cast<int>(cap)) && cpu_has(isa)) return isa;
+  return EmbreeIsa::Sse2;
+}
 
 std::size_t RayCaster::meshes_cast() const { return impl_->meshes_cast; }
 

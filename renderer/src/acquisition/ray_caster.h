@@ -3,6 +3,7 @@
 // shadows). Owns the Embree device and scene; the Scene it was built from
 // must outlive it (materials and textures are read from it at each hit).
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "acquisition/ray_layers.h"
@@ -12,13 +13,31 @@
 
 namespace sonar {
 
+// Embree picks its kernels for the CPU (SSE2, SSE4.2, AVX, AVX2, AVX-512),
+// and kernels for different instruction sets differ in the last bits of a
+// hit's distance and normal. Capping them makes machines with different
+// CPUs cast alike: a cluster whose nodes differ can split a trajectory and
+// still get the bytes of one run. (Embree's approximate reciprocals may also
+// differ between CPU vendors at the same cap.)
+enum class EmbreeIsa { Auto, Sse2, Sse42, Avx, Avx2, Avx512 };
+
+// "auto", "sse2", "sse4.2", "avx", "avx2", "avx512"; parse_embree_isa
+// returns false for any other name.
+const char* embree_isa_name(EmbreeIsa isa);
+bool parse_embree_isa(const std::string& name, EmbreeIsa& out);
+// The set Embree 3 uses on this CPU when capped at `cap` (Auto: no cap):
+// the highest one of the CPU's at or below the cap.
+EmbreeIsa embree_isa_used(EmbreeIsa cap);
+
 class RayCaster {
  public:
   // `cast_meshes`, if given, has one entry per scene mesh: meshes marked 0
   // are left out of the acceleration structure (nothing a run casts can
   // reach them, see meshes_within_reach). Geometry is recentred on the whole
   // scene either way, so leaving meshes out never changes a hit.
-  explicit RayCaster(const Scene& scene, const std::vector<char>* cast_meshes = nullptr);
+  // `isa` caps the instruction set of Embree's kernels (see EmbreeIsa).
+  explicit RayCaster(const Scene& scene, const std::vector<char>* cast_meshes = nullptr,
+                     EmbreeIsa isa = EmbreeIsa::Auto);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;

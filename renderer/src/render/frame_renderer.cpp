@@ -29,7 +29,7 @@ LayerRequest request_for(const SonarDescription& d, const FrameOutputs& outputs)
 }  // namespace
 
 FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, const FrameOutputs& outputs,
-                             const std::vector<const Pose*>* poses)
+                             const std::vector<const Pose*>* poses, EmbreeIsa isa)
     : sonar_(sonar),
       outputs_(outputs),
       pattern_(make_ray_pattern(sonar)),
@@ -37,7 +37,7 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
       cast_meshes_(poses && pattern_.range_limit_m > 0.0f
                        ? meshes_within_reach(scene, *poses, pattern_.range_limit_m)
                        : std::vector<char>{}),
-      caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_),
+      caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_, isa),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
       layer_writer_(outputs.layers ? make_exr_writer() : nullptr) {

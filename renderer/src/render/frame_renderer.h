@@ -43,9 +43,10 @@ FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs)
 class FrameRenderer {
  public:
   // The scene must outlive the renderer. With `poses`, meshes that no ray
-  // cast from any of them can reach are left out of the ray caster.
+  // cast from any of them can reach are left out of the ray caster. `isa`
+  // caps Embree's instruction set (see EmbreeIsa).
   FrameRenderer(const Scene& scene, const SonarDescription& sonar, const FrameOutputs& outputs,
-                const std::vector<const Pose*>* poses = nullptr);
+                const std::vector<const Pose*>* poses = nullptr, EmbreeIsa isa = EmbreeIsa::Auto);
 
   // Casting, image formation and noise: fills `buffers`, writes nothing.
   void render(const Pose& pose, FrameBuffers& buffers) const;

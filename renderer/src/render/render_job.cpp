@@ -116,7 +116,7 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
     throw OutputError((settings.out_dir / run_names.manifest).string() +
                       ": exists (pass --overwrite to replace the dataset)");
 
-  const FrameRenderer renderer(scene, sonar, settings.outputs, &selected);
+  const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa);
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
   tbb::enumerable_thread_specific<FrameBuffers> buffers;
   std::mutex progress_mutex;
@@ -138,6 +138,9 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   manifest["inputs"] = {{"scene", inputs.scene}, {"poses", inputs.poses}, {"sonar", inputs.sonar}};
   manifest["sonar"] = to_json(sonar);
   manifest["meshes"] = {{"in_scene", scene.meshes.size()}, {"within_reach", renderer.caster().meshes_cast()}};
+  // Kernels for other instruction sets differ in the last bits of a hit.
+  manifest["embree"] = {{"max_isa", embree_isa_name(settings.embree_isa)},
+                        {"isa", embree_isa_name(embree_isa_used(settings.embree_isa))}};
   manifest["ground_truth"] = run_names.poses;
   manifest["sonar_description"] = run_names.sonar;
   if (settings.frames) manifest["frame_range"] = range_text(settings.frames);

@@ -33,6 +33,7 @@ struct RenderSettings {
   std::optional<FrameRange> frames;  // all when empty
   int threads = 0;                   // 0 = all cores
   bool overwrite = false;
+  EmbreeIsa embree_isa = EmbreeIsa::Auto;  // cap on Embree's instruction set
 };
 
 struct RenderReport {

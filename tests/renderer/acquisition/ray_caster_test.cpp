@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -120,6 +121,67 @@ TEST(RayCaster, BoxShadowsTheSeabedBehindIt) {
   }
   EXPECT_GT(on_box, 100);
   EXPECT_GT(shadowed_seabed, 100);  // the seabed behind the box is not seen
+}
+
+// Every set of Embree kernels the CPU has, capped to it, gives the closed
+// form: a tilted seabed with a box standing on it (ranges, incidences and the
+// box's shadow), so that --embree-isa never trades correctness for
+// reproducibility.
+TEST(RayCaster, EveryEmbreeIsaCastsTheClosedForm) {
+  const V3d lo(2.0, -0.4, 0.0), hi(2.6, 0.4, 0.7);
+  Scene scene;
+  scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 200.0));
+  scene.meshes.push_back(box(lo, hi));
+  const RayPattern pattern = grid_pattern(40, 50, 29 * kDeg, 14 * kDeg);
+  const Pose pose = pose_at(V3d(0.0, 0.1, 1.5), 25 * kDeg, 3 * kDeg);
+  int tested = 0;
+  for (EmbreeIsa isa : {EmbreeIsa::Sse2, EmbreeIsa::Sse42, EmbreeIsa::Avx, EmbreeIsa::Avx2, EmbreeIsa::Avx512}) {
+    if (embree_isa_used(isa) != isa) continue;  // the CPU lacks it
+    ++tested;
+    RayCaster caster(scene, nullptr, isa);
+    RayLayers layers;
+    caster.cast(pose, pattern, LayerRequest{}, layers);
+    int on_box = 0;
+    for (std::size_t i = 0; i < pattern.size(); ++i) {
+      const auto& df = pattern.directions[i];
+      const V3d d = to_world(pose, V3d(df.x, df.y, df.z)).normalized();
+      const double tb = box_hit(pose.position, d, lo, hi), ts = plane_hit(pose.position, d, V3d(0, 0, 1), 0.0);
+      const double t = tb > 0.0 ? tb : ts;
+      if (t < 0.0) {
+        EXPECT_EQ(layers.hit[i], 0) << embree_isa_name(isa) << " ray " << i;
+        continue;
+      }
+      ASSERT_EQ(layers.hit[i], 1) << embree_isa_name(isa) << " ray " << i;
+      // Rays within a millimetre of a box edge may take either face.
+      if (tb > 0.0) ++on_box;
+      if (std::fabs(layers.range[i] - t) > 1e-4 * t) {
+        const V3d p = pose.position + d * layers.range[i];
+        const double edge = std::min({std::fabs(p.x - lo.x), std::fabs(p.x - hi.x), std::fabs(p.y - lo.y),
+                                      std::fabs(p.y - hi.y), std::fabs(p.z - hi.z)});
+        EXPECT_LT(edge, 1e-3) << embree_isa_name(isa) << " ray " << i << ": range " << layers.range[i] << ", expected " << t;
+      }
+    }
+    EXPECT_GT(on_box, 100) << embree_isa_name(isa);
+  }
+  EXPECT_GE(tested, 1);  // SSE2 at least: x86-64 has it
+}
+
+TEST(EmbreeIsa, NamesAndTheCpusChoice) {
+  for (EmbreeIsa isa : {EmbreeIsa::Auto, EmbreeIsa::Sse2, EmbreeIsa::Sse42, EmbreeIsa::Avx, EmbreeIsa::Avx2,
+                        EmbreeIsa::Avx512}) {
+    EmbreeIsa back{};
+    ASSERT_TRUE(parse_embree_isa(embree_isa_name(isa), back));
+    EXPECT_EQ(back, isa);
+    // A cap is never exceeded, and nothing the CPU has is above its own choice.
+    const EmbreeIsa used = embree_isa_used(isa);
+    if (isa != EmbreeIsa::Auto) EXPECT_LE(static_cast<int>(used), static_cast<int>(isa));
+    EXPECT_LE(static_cast<int>(used), static_cast<int>(embree_isa_used(EmbreeIsa::Auto)));
+    EXPECT_NE(used, EmbreeIsa::Auto);
+  }
+  EmbreeIsa unused = EmbreeIsa::Avx2;
+  EXPECT_FALSE(parse_embree_isa("avx3", unused));
+  EXPECT_FALSE(parse_embree_isa("", unused));
+  EXPECT_EQ(unused, EmbreeIsa::Avx2);
 }
 
 TEST(RayCaster, CheckerboardReflectivityIsTheBilinearTexture) {

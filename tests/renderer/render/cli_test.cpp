@@ -125,6 +125,19 @@ TEST_F(Cli, StoredPngsHoldTheSamePixels) {
   EXPECT_NE(bad.out.find("--png-compression"), std::string::npos) << bad.out;
 }
 
+TEST_F(Cli, EmbreeIsaIsCappedAndRecorded) {
+  // SSE2 is on every x86-64 CPU; the manifest names the cap and the set used.
+  const CliRun r = run(example_args("--frames 140:142 --embree-isa sse2"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::ifstream manifest(dir_ / "out" / "manifest_frames_140-142.json");
+  const std::string text((std::istreambuf_iterator<char>(manifest)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"max_isa\": \"sse2\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"isa\": \"sse2\""), std::string::npos) << text;
+  const CliRun bad = run(example_args("--frames 140:142 --overwrite --embree-isa avx3"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("--embree-isa"), std::string::npos) << bad.out;
+}
+
 TEST_F(Cli, ListsPresets) {
   const CliRun r = run("--list-presets");
   EXPECT_EQ(r.exit_code, 0);
