@@ -107,7 +107,8 @@ struct RayCaster::Impl {
   V3d origin{0.0, 0.0, 0.0};
   std::vector<MeshShading> shading;  // indexed by Embree geometry id
   // Samplers of the textures the cast meshes' materials read, by scene
-  // texture index (unused ones stay empty: no copy of their texels).
+  // texture index (unused ones stay empty). They read the scene's texels in
+  // place: a run holds each texture once.
   std::vector<TextureSampler> samplers;
 
   std::size_t meshes_cast = 0;

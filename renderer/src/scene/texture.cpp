@@ -12,17 +12,6 @@ float srgb_to_linear(float encoded) {
   return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
 }
 
-namespace {
-
-// Source index of border position p (-1 or n) on an axis of n texels.
-int border_source(int p, int n, WrapMode mode) {
-  if (p >= 0 && p < n) return p;
-  if (mode == WrapMode::Repeat) return p < 0 ? n - 1 : 0;
-  return p < 0 ? 0 : n - 1;  // ClampToEdge; MirroredRepeat folds its coordinate first
-}
-
-}  // namespace
-
 TextureSampler::TextureSampler(const Texture& t)
     : width_(t.width), height_(t.height), channels_(t.channels), wrap_s_(t.wrap_s), wrap_t_(t.wrap_t) {
   if (t.width < 1 || t.height < 1 || t.channels < 1 ||
@@ -30,27 +19,21 @@ TextureSampler::TextureSampler(const Texture& t)
     width_ = height_ = channels_ = 0;
     return;
   }
-  const std::size_t c = static_cast<std::size_t>(channels_);
-  row_stride_ = static_cast<std::size_t>(width_ + 2) * c;
-  texels_.resize(row_stride_ * static_cast<std::size_t>(height_ + 2));
-  for (int j = -1; j <= height_; ++j) {
-    const std::size_t src_row = static_cast<std::size_t>(border_source(j, height_, wrap_t_)) * width_;
-    float* dst = &texels_[static_cast<std::size_t>(j + 1) * row_stride_];
-    for (int i = -1; i <= width_; ++i) {
-      const float* src = &t.texels[(src_row + static_cast<std::size_t>(border_source(i, width_, wrap_s_))) * c];
-      for (std::size_t k = 0; k < c; ++k) *dst++ = src[k];
-    }
-  }
+  texels_ = t.texels.data();
+  size_ = t.texels.size();
 }
 
+// Texel indices (not float offsets) in the vectorised loop: SSE2 has no
+// 32-bit multiply, so the channel count, 1 for the base-colour textures that
+// come here, is applied in the reads.
 template <WrapMode S, WrapMode T>
 void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) const {
   constexpr int kBlock = 64;
   float us[kBlock], vs[kBlock], ts[kBlock], tt[kBlock], keep[kBlock];
-  std::int32_t offset[kBlock];
-  const std::int32_t stride = width_ + 2, c = channels_;
-  const float* texels = texels_.data();
-  const std::size_t down = row_stride_;
+  std::int32_t row0[kBlock], row1[kBlock], col0[kBlock], col1[kBlock];
+  const std::int32_t w = width_, h = height_;
+  const std::size_t c = static_cast<std::size_t>(channels_);
+  const float* texels = texels_;
   for (int first = 0; first < count; first += kBlock) {
     const int n = std::min(kBlock, count - first);
     for (int k = 0; k < n; ++k) {
@@ -64,15 +47,31 @@ void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) cons
       u = finite ? u : 0.0f;
       v = finite ? v : 0.0f;
       keep[k] = finite ? 1.0f : 0.0f;
-      const std::int32_t i = tap(reduce(u, S), width_, ts[k]);
-      const std::int32_t j = tap(reduce(v, T), height_, tt[k]);
-      offset[k] = ((j + 1) * stride + (i + 1)) * c;
+      const std::int32_t i = tap(reduce(u, S), w, ts[k]);
+      const std::int32_t j = tap(reduce(v, T), h, tt[k]);
+      col0[k] = first_tap(i, w, S);
+      col1[k] = second_tap(i, w, S);
+      row0[k] = first_tap(j, h, T) * w;
+      row1[k] = second_tap(j, h, T) * w;
     }
-    for (int k = 0; k < n; ++k) {
-      const float* q = texels + offset[k];
-      const float top = q[0] + ts[k] * (q[c] - q[0]);
-      const float bottom = q[down] + ts[k] * (q[down + c] - q[down]);
+    const auto read = [&](int k) {
+      const float* a = texels + static_cast<std::size_t>(row0[k]) * c;
+      const float* b = texels + static_cast<std::size_t>(row1[k]) * c;
+      const std::size_t l = static_cast<std::size_t>(col0[k]) * c, r = static_cast<std::size_t>(col1[k]) * c;
+      const float top = a[l] + ts[k] * (a[r] - a[l]);
+      const float bottom = b[l] + ts[k] * (b[r] - b[l]);
       out[first + k] = keep[k] * (top + tt[k] * (bottom - top));
+    };
+    if (c == 1) {
+      for (int k = 0; k < n; ++k) {
+        const float* a = texels + row0[k];
+        const float* b = texels + row1[k];
+        const float top = a[col0[k]] + ts[k] * (a[col1[k]] - a[col0[k]]);
+        const float bottom = b[col0[k]] + ts[k] * (b[col1[k]] - b[col0[k]]);
+        out[first + k] = keep[k] * (top + tt[k] * (bottom - top));
+      }
+    } else {
+      for (int k = 0; k < n; ++k) read(k);
     }
   }
 }
@@ -80,7 +79,7 @@ void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) cons
 void TextureSampler::red_many(const Imath::V2f* uv, int count, float* out) const {
   // Offsets are 32-bit in the vectorised loop: textures of more than 2^31
   // floats take the one-at-a-time path.
-  if (texels_.empty() || texels_.size() > 0x7FFFFFFFu) {
+  if (!texels_ || size_ > 0x7FFFFFFFu) {
     for (int k = 0; k < count; ++k) out[k] = red(uv[k]);
     return;
   }

@@ -16,15 +16,15 @@ namespace sonar {
 // sRGB transfer function (IEC 61966-2-1), 8-bit code / 255 -> linear.
 float srgb_to_linear(float encoded);
 
-// A Texture prepared for sampling: its texels with a one-texel border on
-// every side, filled per the wrap mode of that axis, so that the two taps of
-// a lookup on either axis are always neighbours in memory and need neither
-// a wrap nor a bounds test.
+// Bilinear lookups into a Texture, which the sampler reads in place (it
+// keeps no copy: the texture must outlive it). The two taps of a lookup on an
+// axis are the texels either side of the coordinate, wrapped per the axis's
+// wrap mode.
 //
 // Every wrap mode first brings the coordinate c into [0, 1]:
-//   Repeat         c - floor(c)               border texel -1 = n - 1, n = 0
-//   ClampToEdge    clamp(c, 0, 1)             border texel -1 = 0, n = n - 1
-//   MirroredRepeat fold of c mod 2 onto [0,1] border as ClampToEdge
+//   Repeat         c - floor(c)                tap -1 is texel n - 1, tap n is 0
+//   ClampToEdge    clamp(c, 0, 1)              tap -1 is texel 0, tap n is n - 1
+//   MirroredRepeat fold of c mod 2 onto [0,1]  taps as ClampToEdge
 // (bilinear filtering of the mirrored sequence is itself mirror-symmetric,
 // so folding the coordinate gives the same value as mirroring the texels).
 // The reduction is exact in float for every finite c. The texel position
@@ -42,15 +42,17 @@ class TextureSampler {
  public:
   TextureSampler() = default;
   explicit TextureSampler(const Texture& texture);
+  explicit TextureSampler(Texture&&) = delete;  // the sampler reads the texture in place
 
   int channels() const { return channels_; }
 
   float red(Imath::V2f uv) const {
     Lookup l;
     if (!locate(uv, l)) return 0.0f;
-    const float* p = &texels_[l.offset];
-    const float top = p[0] + l.ts * (p[channels_] - p[0]);
-    const float bottom = p[row_stride_] + l.ts * (p[row_stride_ + channels_] - p[row_stride_]);
+    const float* a = texels_ + l.row0;
+    const float* b = texels_ + l.row1;
+    const float top = a[l.col0] + l.ts * (a[l.col1] - a[l.col0]);
+    const float bottom = b[l.col0] + l.ts * (b[l.col1] - b[l.col0]);
     return top + l.tt * (bottom - top);
   }
 
@@ -63,20 +65,23 @@ class TextureSampler {
   Imath::V3f rgb(Imath::V2f uv) const {
     Lookup l;
     if (channels_ < 3 || !locate(uv, l)) return Imath::V3f(0.0f);
-    const float* p = &texels_[l.offset];
+    const float* a = texels_ + l.row0;
+    const float* b = texels_ + l.row1;
     float out[3];
     for (int k = 0; k < 3; ++k) {
-      const float top = p[k] + l.ts * (p[channels_ + k] - p[k]);
-      const float bottom = p[row_stride_ + k] + l.ts * (p[row_stride_ + channels_ + k] - p[row_stride_ + k]);
+      const float top = a[l.col0 + k] + l.ts * (a[l.col1 + k] - a[l.col0 + k]);
+      const float bottom = b[l.col0 + k] + l.ts * (b[l.col1 + k] - b[l.col0 + k]);
       out[k] = top + l.tt * (bottom - top);
     }
     return Imath::V3f(out[0], out[1], out[2]);
   }
 
  private:
+  // Offsets (in floats) of a lookup's two rows and two columns, and the
+  // weights of its right and lower taps.
   struct Lookup {
-    std::size_t offset;  // of the upper-left tap in texels_
-    float ts, tt;        // weights of the right and lower taps
+    std::size_t row0, row1, col0, col1;
+    float ts, tt;
   };
 
   // Coordinate in [0, 1] per the wrap mode (finite c). Everything below is
@@ -115,21 +120,33 @@ class TextureSampler {
     return i;
   }
 
+  // The texels of taps i and i + 1 (i in [-1, n - 1]) on an axis of n.
+  static int first_tap(int i, int n, WrapMode mode) {
+    return i >= 0 ? i : (mode == WrapMode::Repeat ? n - 1 : 0);
+  }
+  static int second_tap(int i, int n, WrapMode mode) {
+    return i + 1 < n ? i + 1 : (mode == WrapMode::Repeat ? 0 : n - 1);
+  }
+
   template <WrapMode S, WrapMode T>
   void red_block(const Imath::V2f* uv, int count, float* out) const;
 
   bool locate(Imath::V2f uv, Lookup& l) const {
-    if (texels_.empty() || !(uv.x - uv.x == 0.0f) || !(uv.y - uv.y == 0.0f)) return false;  // NaN or inf
+    if (!texels_ || !(uv.x - uv.x == 0.0f) || !(uv.y - uv.y == 0.0f)) return false;  // NaN or inf
     const int i = tap(reduce(uv.x, wrap_s_), width_, l.ts);
     const int j = tap(reduce(uv.y, wrap_t_), height_, l.tt);
-    l.offset = (static_cast<std::size_t>(j + 1) * (width_ + 2) + static_cast<std::size_t>(i + 1)) * channels_;
+    const std::size_t c = static_cast<std::size_t>(channels_), row = static_cast<std::size_t>(width_) * c;
+    l.col0 = static_cast<std::size_t>(first_tap(i, width_, wrap_s_)) * c;
+    l.col1 = static_cast<std::size_t>(second_tap(i, width_, wrap_s_)) * c;
+    l.row0 = static_cast<std::size_t>(first_tap(j, height_, wrap_t_)) * row;
+    l.row1 = static_cast<std::size_t>(second_tap(j, height_, wrap_t_)) * row;
     return true;
   }
 
   int width_ = 0, height_ = 0, channels_ = 0;
-  std::size_t row_stride_ = 0;  // (width + 2) * channels
   WrapMode wrap_s_ = WrapMode::Repeat, wrap_t_ = WrapMode::Repeat;
-  std::vector<float> texels_;   // (height + 2) x (width + 2) x channels; empty if the texture is
+  const float* texels_ = nullptr;  // the texture's, height x width x channels; null if it is malformed
+  std::size_t size_ = 0;           // floats at texels_
 };
 
 }  // namespace sonar

@@ -183,7 +183,8 @@ TEST(TextureSampling, WeightRoundingStaysWithinItsBound) {
   const int n = 10007;
   std::vector<float> stripes(n);
   for (int i = 0; i < n; ++i) stripes[static_cast<std::size_t>(i)] = static_cast<float>(i % 2);
-  const TextureSampler sampler(make_texture(n, 1, 1, stripes));
+  const Texture texture = make_texture(n, 1, 1, stripes);
+  const TextureSampler sampler(texture);
   const double bound = n * std::ldexp(1.0, -24) + 1e-7;
   double worst = 0.0;
   for (int k = 1; k < 5000; ++k) {
@@ -211,7 +212,8 @@ TEST(TextureSampling, ManyLookupsEqualOneAtATime) {
     for (WrapMode t : modes) {
       std::vector<float> texels(13 * 6);
       for (float& x : texels) x = static_cast<float>(next());
-      const TextureSampler sampler(make_texture(13, 6, 1, texels, s, t));
+      const Texture texture = make_texture(13, 6, 1, texels, s, t);
+      const TextureSampler sampler(texture);
       std::vector<Imath::V2f> uv(203);
       for (auto& c : uv) c = {static_cast<float>(next() * 40 - 20), static_cast<float>(next() * 40 - 20)};
       uv[5].x = std::numeric_limits<float>::quiet_NaN();
