@@ -3,7 +3,6 @@
 #include <csv.h>
 
 #include <new>
-#include <utility>
 
 #include "common/error.h"
 
@@ -20,27 +19,33 @@ bool blank(std::string_view line) {
   return true;
 }
 
-// Collects libcsv's fields and records. The text is fed a line at a time, so
-// that each record knows the line it started on.
+// Collects libcsv's fields into one record, reused from record to record
+// (its strings keep their capacity). libcsv's callbacks only store: the
+// record is handed on once csv_parse has returned, so that nothing throws
+// through libcsv's C frames.
 struct Collector {
-  CsvText* out = nullptr;
-  std::size_t line = 0;   // the line being fed
-  std::size_t start = 0;  // where the open record started
-  bool open = false;      // a record has begun and not yet ended
-  CsvRecord current;
+  CsvRecord record;
+  std::size_t fields = 0;  // of record.fields in use
+  bool open = false;       // a record has begun and not yet ended
+  bool done = false;       // a record ended in the last call to csv_parse
 };
 
 void on_field(void* bytes, std::size_t size, void* data) {
   auto& c = *static_cast<Collector*>(data);
-  c.current.fields.emplace_back(bytes ? static_cast<const char*>(bytes) : "", size);
+  const char* text = bytes ? static_cast<const char*>(bytes) : "";
+  if (c.fields < c.record.fields.size())
+    c.record.fields[c.fields].assign(text, size);
+  else
+    c.record.fields.emplace_back(text, size);
+  ++c.fields;
 }
 
 void on_record(int /*terminator*/, void* data) {
   auto& c = *static_cast<Collector*>(data);
-  c.current.line = c.start;
-  c.out->records.push_back(std::move(c.current));
-  c.current = CsvRecord{};
+  c.record.fields.resize(c.fields);
+  c.fields = 0;
   c.open = false;
+  c.done = true;
 }
 
 class Parser {
@@ -61,32 +66,41 @@ class Parser {
 
 }  // namespace
 
-CsvText read_csv_records(const std::string& path, std::string_view text) {
-  CsvText out;
+void read_csv_records(const std::string& path, std::string_view text,
+                      const std::function<void(const CsvRecord&)>& on_record_read) {
   Collector c;
-  c.out = &out;
   Parser parser;
+  std::size_t line = 0, blank_before = 0;
+  const auto deliver = [&] {
+    if (!c.done) return;
+    c.done = false;
+    c.record.blank_line_before = blank_before;
+    blank_before = 0;
+    on_record_read(c.record);
+  };
   while (!text.empty()) {
     const std::size_t nl = text.find('\n');
-    const std::string_view line = text.substr(0, nl == std::string_view::npos ? nl : nl + 1);
-    text.remove_prefix(line.size());
-    ++c.line;
-    if (!c.open && blank(line)) {
-      out.blank_lines.push_back(c.line);
+    const std::string_view chunk = text.substr(0, nl == std::string_view::npos ? nl : nl + 1);
+    text.remove_prefix(chunk.size());
+    ++line;
+    if (!c.open && blank(chunk)) {
+      if (blank_before == 0) blank_before = line;
       continue;
     }
-    if (!c.open) c.start = c.line, c.open = true;
-    const std::size_t done = csv_parse(parser.get(), line.data(), line.size(), on_field, on_record, &c);
-    if (done != line.size()) {
+    if (!c.open) c.record.line = line, c.open = true;
+    const std::size_t done = csv_parse(parser.get(), chunk.data(), chunk.size(), on_field, on_record, &c);
+    if (done != chunk.size()) {
       if (csv_error(parser.get()) != CSV_EPARSE) throw std::bad_alloc();
-      throw InputError(path, "line " + std::to_string(c.line),
+      throw InputError(path, "line " + std::to_string(line),
                        "malformed quoting at character " + std::to_string(done + 1) +
                            ": a quote inside an unquoted field, or text after a closing quote");
     }
+    deliver();
   }
   if (csv_fini(parser.get(), on_field, on_record, &c) != 0)
-    throw InputError(path, "line " + std::to_string(c.start), "a quoted field that starts on this line is never closed");
-  return out;
+    throw InputError(path, "line " + std::to_string(c.record.line),
+                     "a quoted field that starts on this line is never closed");
+  deliver();
 }
 
 }  // namespace sonar

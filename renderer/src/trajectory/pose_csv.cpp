@@ -148,34 +148,39 @@ Pose read_pose(const RowReader& row) {
 Trajectory load_pose_csv(const std::string& path) {
   std::string text = read_input_file(path, "pose CSV file");
   if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // spreadsheets write a UTF-8 byte order mark
-  const CsvText csv = read_csv_records(path, text);
-  if (csv.records.empty() || csv.records[0].line != 1)
-    throw InputError(path, "line 1", "expected a header row (frame,time_s,x,y,z,qw,qx,qy,qz), found an empty line");
-
-  const CsvRecord& header = csv.records[0];
-  const auto index = find_columns(path, header);
-  if (csv.records.size() == 1)
-    throw InputError(path, "line " + std::to_string(header.line + 1), "no pose rows after the header");
-  // Blank lines are tolerated at the end of the file only.
-  for (const std::size_t blank : csv.blank_lines)
-    if (blank < csv.records.back().line)
-      throw InputError(path, "line " + std::to_string(blank),
-                       "blank line between pose rows (blank lines may only end the file)");
-
+  // Rows are read as libcsv delivers them: the header first, then each pose.
+  bool have_header = false;
+  std::size_t header_line = 0, columns = 0;
+  std::array<std::size_t, kColumnCount> index{};
   Trajectory t;
-  t.poses.reserve(csv.records.size() - 1);
-  for (std::size_t i = 1; i < csv.records.size(); ++i) {
-    const CsvRecord& record = csv.records[i];
+  read_csv_records(path, text, [&](const CsvRecord& record) {
+    if (!have_header) {
+      if (record.line != 1)
+        throw InputError(path, "line 1",
+                         "expected a header row (frame,time_s,x,y,z,qw,qx,qy,qz), found an empty line");
+      index = find_columns(path, record);
+      header_line = record.line;
+      columns = record.fields.size();
+      have_header = true;
+      return;
+    }
+    // Blank lines are tolerated at the end of the file only.
+    if (record.blank_line_before != 0)
+      throw InputError(path, "line " + std::to_string(record.blank_line_before),
+                       "blank line between pose rows (blank lines may only end the file)");
     const RowReader row(path, record, index);
-    if (record.fields.size() != header.fields.size())
-      row.fail("has " + std::to_string(record.fields.size()) + " fields, the header has " +
-               std::to_string(header.fields.size()));
+    if (record.fields.size() != columns)
+      row.fail("has " + std::to_string(record.fields.size()) + " fields, the header has " + std::to_string(columns));
     Pose p = read_pose(row);
     if (!t.poses.empty() && p.frame <= t.poses.back().frame)
       row.fail(kFrame, "frame " + std::to_string(p.frame) + " does not follow frame " +
                            std::to_string(t.poses.back().frame) + " (frames must increase strictly)");
     t.poses.push_back(p);
-  }
+  });
+  if (!have_header)
+    throw InputError(path, "line 1", "expected a header row (frame,time_s,x,y,z,qw,qx,qy,qz), found an empty line");
+  if (t.poses.empty())
+    throw InputError(path, "line " + std::to_string(header_line + 1), "no pose rows after the header");
   return t;
 }
 

@@ -12,9 +12,16 @@ namespace {
 
 using Fields = std::vector<std::string>;
 
+// Every record of `text`, copied as it is delivered.
+std::vector<CsvRecord> records_of(const std::string& text) {
+  std::vector<CsvRecord> out;
+  read_csv_records("t.csv", text, [&](const CsvRecord& r) { out.push_back(r); });
+  return out;
+}
+
 InputError records_error(const std::string& text) {
   try {
-    read_csv_records("t.csv", text);
+    records_of(text);
   } catch (const InputError& e) {
     EXPECT_EQ(e.file(), "t.csv");
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
@@ -25,40 +32,47 @@ InputError records_error(const std::string& text) {
 }
 
 TEST(CsvRecords, QuotedFieldsHoldCommasQuotesAndLineBreaks) {
-  const CsvText t = read_csv_records("t.csv", "a,\"b,c\",\"say \"\"hi\"\"\"\n"
-                                               "\"two\nlines\",x\r\n"
-                                               "last");
-  ASSERT_EQ(t.records.size(), 3u);
-  EXPECT_EQ(t.records[0].fields, (Fields{"a", "b,c", "say \"hi\""}));
-  EXPECT_EQ(t.records[1].fields, (Fields{"two\nlines", "x"}));
-  EXPECT_EQ(t.records[2].fields, (Fields{"last"}));
+  const auto r = records_of("a,\"b,c\",\"say \"\"hi\"\"\"\n"
+                            "\"two\nlines\",x\r\n"
+                            "last");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].fields, (Fields{"a", "b,c", "say \"hi\""}));
+  EXPECT_EQ(r[1].fields, (Fields{"two\nlines", "x"}));
+  EXPECT_EQ(r[2].fields, (Fields{"last"}));
   // Each record is located on the line it starts on: the second spans lines 2-3.
-  EXPECT_EQ(t.records[0].line, 1u);
-  EXPECT_EQ(t.records[1].line, 2u);
-  EXPECT_EQ(t.records[2].line, 4u);
-  EXPECT_TRUE(t.blank_lines.empty());
+  EXPECT_EQ(r[0].line, 1u);
+  EXPECT_EQ(r[1].line, 2u);
+  EXPECT_EQ(r[2].line, 4u);
+  for (const CsvRecord& x : r) EXPECT_EQ(x.blank_line_before, 0u);
 }
 
 TEST(CsvRecords, BlanksAroundUnquotedFieldsGoQuotedOnesStay) {
-  const CsvText t = read_csv_records("t.csv", " a ,\t\" b \" , c \r\n");
-  ASSERT_EQ(t.records.size(), 1u);
-  EXPECT_EQ(t.records[0].fields, (Fields{"a", " b ", "c"}));
+  const auto r = records_of(" a ,\t\" b \" , c \r\n");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].fields, (Fields{"a", " b ", "c"}));
 }
 
-TEST(CsvRecords, BlankLinesAreListedNotRecords) {
-  const CsvText t = read_csv_records("t.csv", "\na\n \t\r\n\"q\n\nq\"\n\n");
-  ASSERT_EQ(t.records.size(), 2u);
-  EXPECT_EQ(t.records[0].line, 2u);
-  EXPECT_EQ(t.records[1].fields, (Fields{"q\n\nq"}));  // the blank line inside quotes is data
-  EXPECT_EQ(t.records[1].line, 4u);
-  EXPECT_EQ(t.blank_lines, (std::vector<std::size_t>{1, 3, 7}));
+TEST(CsvRecords, BlankLinesAreReportedWithTheNextRecordNotAsRecords) {
+  const auto r = records_of("\na\n \t\r\n\n\"q\n\nq\"\nz\n\n");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].line, 2u);
+  EXPECT_EQ(r[0].blank_line_before, 1u);
+  EXPECT_EQ(r[1].fields, (Fields{"q\n\nq"}));  // the blank line inside quotes is data
+  EXPECT_EQ(r[1].line, 5u);
+  EXPECT_EQ(r[1].blank_line_before, 3u);       // the first of lines 3-4
+  EXPECT_EQ(r[2].blank_line_before, 0u);
+  EXPECT_EQ(r[2].line, 8u);                    // the trailing blank line 9 is reported with no record
 }
 
-TEST(CsvRecords, EmptyFieldsAndEmptyText) {
-  EXPECT_TRUE(read_csv_records("t.csv", "").records.empty());
-  const CsvText t = read_csv_records("t.csv", ",,\n");
-  ASSERT_EQ(t.records.size(), 1u);
-  EXPECT_EQ(t.records[0].fields, (Fields{"", "", ""}));
+TEST(CsvRecords, FieldCountsMayChangeFromRecordToRecord) {
+  // The record handed on is reused; its fields are exactly each record's.
+  const auto r = records_of("a,b,c,d\ne\n,,\nlonger than fifteen characters,x\n");
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r[0].fields, (Fields{"a", "b", "c", "d"}));
+  EXPECT_EQ(r[1].fields, (Fields{"e"}));
+  EXPECT_EQ(r[2].fields, (Fields{"", "", ""}));
+  EXPECT_EQ(r[3].fields, (Fields{"longer than fifteen characters", "x"}));
+  EXPECT_TRUE(records_of("").empty());
 }
 
 TEST(CsvRecords, QuoteInsideAnUnquotedFieldNamesLineAndCharacter) {
@@ -77,6 +91,11 @@ TEST(CsvRecords, UnclosedQuoteNamesTheLineItOpensOn) {
   const InputError e = records_error("a,b\nc,\"d\ne,f\ng,h\n");
   EXPECT_EQ(e.location(), "line 2");
   EXPECT_NE(e.message().find("never closed"), std::string::npos) << e.what();
+}
+
+TEST(CsvRecords, ErrorsOfTheCallerPassThrough) {
+  EXPECT_THROW(read_csv_records("t.csv", "a\nb\n", [](const CsvRecord&) { throw std::runtime_error("stop"); }),
+               std::runtime_error);
 }
 
 }  // namespace
