@@ -188,13 +188,19 @@ std::string format_pose_csv(const Trajectory& trajectory) {
   std::string out;
   for (std::size_t c = 0; c < kColumnCount; ++c) out += (c ? "," : "") + std::string(kColumnNames[c]);
   out += '\n';
+  out.reserve(out.size() + trajectory.poses.size() * 120);
+  // Each number as the shortest text that reads back as exactly its value
+  // (std::to_chars): 0.04 rather than 0.040000000000000001.
   char buf[512];
   for (const Pose& p : trajectory.poses) {
     const Imath::Quatd& q = p.orientation;
-    std::snprintf(buf, sizeof buf, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                  static_cast<long long>(p.frame), p.time_s, p.position.x, p.position.y, p.position.z, q.r, q.v.x,
-                  q.v.y, q.v.z);
-    out += buf;
+    char* at = std::to_chars(buf, buf + sizeof buf, static_cast<long long>(p.frame)).ptr;
+    for (const double v : {p.time_s, p.position.x, p.position.y, p.position.z, q.r, q.v.x, q.v.y, q.v.z}) {
+      *at++ = ',';
+      at = std::to_chars(at, buf + sizeof buf, v).ptr;
+    }
+    *at++ = '\n';
+    out.append(buf, at);
   }
   return out;
 }

@@ -18,7 +18,8 @@ namespace sonar {
 // field count differs from the header's, or frame numbers that do not increase.
 Trajectory load_pose_csv(const std::string& path);
 
-// Writes the same columns (full precision, round-trip exact: %.17g).
+// Writes the same columns, each number as the shortest text that reads back
+// exactly (std::to_chars): a written trajectory reads back bit for bit.
 std::string format_pose_csv(const Trajectory& trajectory);
 
 }  // namespace sonar

@@ -122,6 +122,17 @@ TEST(PoseCsv, FormatRoundTripIsExact) {
   EXPECT_EQ(format_pose_csv(back), text);
 }
 
+TEST(PoseCsv, FormatWritesTheShortestExactNumbers) {
+  Trajectory t;
+  Pose p;
+  p.frame = 12;
+  p.time_s = 0.04;
+  p.position = Imath::V3d(0.1, -2.5, 1e-7);
+  p.orientation = Imath::Quatd(1, 0, -0.0, 0.5);
+  t.poses = {p};
+  EXPECT_EQ(format_pose_csv(t), std::string(kHeader) + "12,0.04,0.1,-2.5,1e-07,1,0,-0,0.5\n");
+}
+
 // The ground-truth CSV of a run holds normalised quaternions; read back, they must not move.
 TEST(PoseCsv, NormalisedPosesReadBackUnchanged) {
   std::string text = kHeader;
