@@ -287,7 +287,7 @@ constexpr std::pair<EmbreeIsa, const char*> kIsaNames[] = {
     {EmbreeIsa::Avx, "avx"},   {EmbreeIsa::Avx2, "avx2"}, {EmbreeIsa::Avx512, "avx512"}};
 
 // Whether the CPU has `isa` as Embree 3 defines it (AVX-512: the Skylake-X
-// set F, CD, DQ, BW and VL; AVX2 with FMA, BMI and LZCNT).
+// set F, CD, DQ, BW and VL; AVX2 with FMA, BMI1 and BMI2).
 bool cpu_has(EmbreeIsa isa) {
   __builtin_cpu_init();
   switch (isa) {

@@ -1,10 +1,10 @@
 #include "gltf/gltf_file.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>

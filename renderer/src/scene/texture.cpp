@@ -23,9 +23,8 @@ TextureSampler::TextureSampler(const Texture& t)
   size_ = t.texels.size();
 }
 
-// Texel indices (not float offsets) in the vectorised loop: SSE2 has no
-// 32-bit multiply, so the channel count, 1 for the base-colour textures that
-// come here, is applied in the reads.
+// The vectorised loop computes texel indices; the reads scale them by the
+// channel count (1 for the base-colour textures that come here).
 template <WrapMode S, WrapMode T>
 void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) const {
   constexpr int kBlock = 64;
@@ -54,24 +53,13 @@ void TextureSampler::red_block(const Imath::V2f* uv, int count, float* out) cons
       row0[k] = first_tap(j, h, T) * w;
       row1[k] = second_tap(j, h, T) * w;
     }
-    const auto read = [&](int k) {
+    for (int k = 0; k < n; ++k) {
       const float* a = texels + static_cast<std::size_t>(row0[k]) * c;
       const float* b = texels + static_cast<std::size_t>(row1[k]) * c;
       const std::size_t l = static_cast<std::size_t>(col0[k]) * c, r = static_cast<std::size_t>(col1[k]) * c;
       const float top = a[l] + ts[k] * (a[r] - a[l]);
       const float bottom = b[l] + ts[k] * (b[r] - b[l]);
       out[first + k] = keep[k] * (top + tt[k] * (bottom - top));
-    };
-    if (c == 1) {
-      for (int k = 0; k < n; ++k) {
-        const float* a = texels + row0[k];
-        const float* b = texels + row1[k];
-        const float top = a[col0[k]] + ts[k] * (a[col1[k]] - a[col0[k]]);
-        const float bottom = b[col0[k]] + ts[k] * (b[col1[k]] - b[col0[k]]);
-        out[first + k] = keep[k] * (top + tt[k] * (bottom - top));
-      }
-    } else {
-      for (int k = 0; k < n; ++k) read(k);
     }
   }
 }
