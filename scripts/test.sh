@@ -10,8 +10,9 @@ ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
 
 if [ "${SONAR_SKIP_SANITIZERS:-0}" != 1 ]; then
   # The stages whose code runs per ray, per pixel or per input byte: the
-  # extreme cases, the glTF corruption tests, the image formation schemes.
-  stages=(scene gltf acquisition imaging render)
+  # extreme cases, the glTF corruption tests, the pose CSV reader (libcsv),
+  # the image formation schemes.
+  stages=(scene gltf trajectory acquisition imaging render)
   cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1" -DSONAR_SANITIZE=ON \
         -DSONAR_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build build-sanitize -j"$(nproc)" --target sonar-render $(printf 'test_%s ' "${stages[@]}")

@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "acquisition/ray_caster.h"
 #include "common/process.h"
 #include "gltf/gltf_scene_loader.h"
 #include "progress_bar.h"
@@ -56,9 +57,9 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"huffman", "none"}));
   std::string embree_isa = "auto";
   app.add_option("--embree-isa", embree_isa,
-                 "cap Embree's instruction set (auto, sse2, sse4.2, avx, avx2, avx512): machines with different "
-                 "CPUs then cast alike, e.g. the nodes of a cluster splitting one trajectory")
-      ->check(CLI::IsMember({"auto", "sse2", "sse4.2", "avx", "avx2", "avx512"}));
+                 "cap Embree's instruction set: machines with different CPUs then cast alike, e.g. the nodes of "
+                 "a cluster splitting one trajectory")
+      ->check(CLI::IsMember(sonar::embree_isa_names()));
   app.add_flag("--overwrite", overwrite, "replace an existing dataset in the output folder");
   app.add_flag("-q,--quiet", quiet, "no progress bar, no summary");
   app.add_flag("--list-presets", list, "list the built-in sonar presets and exit");

@@ -193,7 +193,8 @@ struct RayCaster::Impl {
     V3f org;               // sensor position relative to `origin`
     float tfar;
     // A body-frame direction in the world (Imath matrices act on row
-    // vectors: world = body * M), as cast_packet computes it.
+    // vectors: world = body * M), in float: cast_packet applies it to a
+    // packet's lanes in a loop the compiler vectorises.
     V3f world(const V3f& body) const {
       return V3f(body.x * r[0][0] + body.y * r[1][0] + body.z * r[2][0],
                  body.x * r[0][1] + body.y * r[1][1] + body.z * r[2][1],
@@ -254,9 +255,10 @@ struct RayCaster::Impl {
       bz[k] = d.z;
     }
     for (int k = 0; k < kPacket; ++k) {
-      ray.dir_x[k] = bx[k] * f.r[0][0] + by[k] * f.r[1][0] + bz[k] * f.r[2][0];
-      ray.dir_y[k] = bx[k] * f.r[0][1] + by[k] * f.r[1][1] + bz[k] * f.r[2][1];
-      ray.dir_z[k] = bx[k] * f.r[0][2] + by[k] * f.r[1][2] + bz[k] * f.r[2][2];
+      const V3f d = f.world(V3f(bx[k], by[k], bz[k]));
+      ray.dir_x[k] = d.x;
+      ray.dir_y[k] = d.y;
+      ray.dir_z[k] = d.z;
     }
     for (int k = 0; k < kPacket; ++k) {
       ray.org_x[k] = f.org.x;
@@ -313,6 +315,12 @@ const char* embree_isa_name(EmbreeIsa isa) {
   for (const auto& [value, name] : kIsaNames)
     if (value == isa) return name;
   return "auto";
+}
+
+std::vector<std::string> embree_isa_names() {
+  std::vector<std::string> names;
+  for (const auto& [value, name] : kIsaNames) names.emplace_back(name);
+  return names;
 }
 
 bool parse_embree_isa(const std::string& name, EmbreeIsa& out) {

@@ -21,9 +21,10 @@ namespace sonar {
 // differ between CPU vendors at the same cap.)
 enum class EmbreeIsa { Auto, Sse2, Sse42, Avx, Avx2, Avx512 };
 
-// "auto", "sse2", "sse4.2", "avx", "avx2", "avx512"; parse_embree_isa
-// returns false for any other name.
+// "auto", "sse2", "sse4.2", "avx", "avx2", "avx512" (embree_isa_names, in
+// that order); parse_embree_isa returns false for any other name.
 const char* embree_isa_name(EmbreeIsa isa);
+std::vector<std::string> embree_isa_names();
 bool parse_embree_isa(const std::string& name, EmbreeIsa& out);
 // The set Embree 3 uses on this CPU when capped at `cap` (Auto: no cap):
 // the highest one of the CPU's at or below the cap.
