@@ -66,6 +66,126 @@ float floor_of(float c) {
   return t - static_cast<float>(t > c);
 }
 
+// floor of a double as an integer, for |x| < 2^62.
+long long floor_int(double x) {
+  const long long i = static_cast<long long>(x);
+  return i - static_cast<long long>(static_cast<double>(i) > x);
+}
+
+// The exact integrals over one Repeat level, in its texel coordinates
+// (x = u W - 1/2, y = v H - 1/2: texel (i, j)'s centre at (i, j)), of the
+// bilinear interpolant f(x, y) = sum t_ij hat(x - i) hat(y - j).
+struct RepeatLevel {
+  const float* red;
+  const double* prefix;  // (W + 1) a row: P_j(n) = integral of f_j over [0, n]
+  long long w, h;
+
+  // Row j of a point, brought into [0, H), and the next row.
+  void rows(double y, long long& j0, long long& j1, double& gamma) const {
+    long long j = floor_int(y);
+    gamma = y - static_cast<double>(j);
+    if (j < 0 || j >= h) j -= h * floor_int(static_cast<double>(j) / static_cast<double>(h));
+    j0 = j;
+    j1 = j + 1 == h ? 0 : j + 1;
+  }
+
+  // F_j(x) = integral over [0, x] of row j's interpolant, any x: on
+  // [n, n + 1] the interpolant runs linearly from t_n to t_n+1, so
+  // F_j(n + g) = P_j(n) + t_n (g - g^2 / 2) + t_n+1 g^2 / 2, and a whole
+  // period adds P_j(W).
+  double row_integral(long long j, long long n, double g) const {
+    double periods = 0.0;
+    if (n < 0 || n >= w) {
+      const long long q = floor_int(static_cast<double>(n) / static_cast<double>(w));
+      n -= q * w;
+      periods = static_cast<double>(q);
+    }
+    const double* p = prefix + j * (w + 1);
+    const float* t = red + j * w;
+    const double t0 = t[n], t1 = t[n + 1 == w ? 0 : n + 1];
+    return p[n] + periods * p[w] + t0 * (g - 0.5 * g * g) + t1 * (0.5 * g * g);
+  }
+
+  // F(x, y) = integral over [0, x] of f(., y).
+  double cdf(double x, double y) const {
+    long long j0, j1;
+    double gamma;
+    rows(y, j0, j1, gamma);
+    const long long n = floor_int(x);
+    const double g = x - static_cast<double>(n);
+    const double f0 = row_integral(j0, n, g), f1 = row_integral(j1, n, g);
+    return f0 + gamma * (f1 - f0);
+  }
+
+  double value(double x, double y) const {
+    long long j0, j1;
+    double gamma;
+    rows(y, j0, j1, gamma);
+    long long n = floor_int(x);
+    const double g = x - static_cast<double>(n);
+    if (n < 0 || n >= w) n -= w * floor_int(static_cast<double>(n) / static_cast<double>(w));
+    const long long n1 = n + 1 == w ? 0 : n + 1;
+    const float *a = red + j0 * w, *b = red + j1 * w;
+    const double top = a[n] + g * (a[n1] - a[n]), bottom = b[n] + g * (b[n1] - b[n]);
+    return top + gamma * (bottom - top);
+  }
+
+  // The integral over tau in [0, 1] of fn(p0 + tau (p1 - p0)), fn a
+  // polynomial of degree <= 3 between the segment's crossings of whole x and
+  // whole y (texel centre lines): a 2-point Gauss-Legendre rule per piece.
+  template <class Fn>
+  double along(Imath::V2d p0, Imath::V2d p1, const Fn& fn) const {
+    const Imath::V2d d = p1 - p0;
+    // The parameter of the next crossing of each axis, and the step between
+    // crossings (infinite along an axis the segment does not move in).
+    const auto first = [](double x0, double dx, double& step) -> double {
+      if (dx == 0.0) {
+        step = INFINITY;
+        return INFINITY;
+      }
+      step = 1.0 / std::fabs(dx);
+      const double next = dx > 0.0 ? static_cast<double>(floor_int(x0)) + 1.0 : -static_cast<double>(floor_int(-x0)) - 1.0;
+      return (next - x0) / dx;
+    };
+    double sx, sy;
+    // An axis of one texel has no kinks: its crossings are left out.
+    double tx = first(p0.x, w > 1 ? d.x : 0.0, sx), ty = first(p0.y, h > 1 ? d.y : 0.0, sy);
+    constexpr double kNode = 0.57735026918962576451;  // 1 / sqrt(3)
+    double t = 0.0, sum = 0.0;
+    while (t < 1.0) {
+      const double next = std::min(1.0, std::min(tx, ty));
+      if (next > t) {
+        const double mid = 0.5 * (t + next), half = 0.5 * (next - t);
+        sum += half * (fn(p0 + d * (mid - half * kNode)) + fn(p0 + d * (mid + half * kNode)));
+      }
+      t = next;
+      if (tx <= t) tx += sx;
+      if (ty <= t) ty += sy;
+    }
+    return sum;
+  }
+
+  // The integral of f over the parallelogram c + s a + t b, |s|, |t| <= 1/2
+  // (its area |a x b| > 0), by Green's theorem: the boundary integral of
+  // F dy, counter-clockwise; taken round v0 v1 v2 v3 it is the integral
+  // times the sign of a x b, which the division by a x b removes.
+  double parallelogram_mean(Imath::V2d c, Imath::V2d a, Imath::V2d b) const {
+    const Imath::V2d v[4] = {c - (a + b) * 0.5, c + (a - b) * 0.5, c + (a + b) * 0.5, c - (a - b) * 0.5};
+    double sum = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const Imath::V2d p0 = v[k], p1 = v[(k + 1) % 4];
+      if (p1.y == p0.y) continue;  // dy = 0
+      sum += (p1.y - p0.y) * along(p0, p1, [this](Imath::V2d p) { return cdf(p.x, p.y); });
+    }
+    return sum / (a.x * b.y - a.y * b.x);
+  }
+
+  // The mean of f along the segment c +- e / 2.
+  double segment_mean(Imath::V2d c, Imath::V2d e) const {
+    return along(c - e * 0.5, c + e * 0.5, [this](Imath::V2d p) { return value(p.x, p.y); });
+  }
+};
+
 }  // namespace
 
 FootprintFilter::FootprintFilter(const Texture& texture) {
@@ -91,12 +211,35 @@ FootprintFilter::FootprintFilter(const Texture& texture) {
     l.width = t.width;
     l.height = t.height;
     l.stride = t.channels;
-    l.scale = std::min(static_cast<float>(width_) / t.width, static_cast<float>(height_) / t.height);
+    l.per_u = t.width > 1 ? static_cast<float>(t.width) : 0.0f;  // 0: the axis does not count
+    l.per_v = t.height > 1 ? static_cast<float>(t.height) : 0.0f;
     l.sampler = TextureSampler(t);
     levels_.push_back(l);
   };
   add(texture);
   for (const Texture& t : coarse_) add(t);
+  if (!repeat_) return;
+  // The red channel alone, and each row's integral of the interpolant:
+  // P_j(n + 1) = P_j(n) + (t_n + t_n+1) / 2, t_W being t_0 (Repeat).
+  if (texture.channels != 1) {
+    red0_.resize(static_cast<std::size_t>(width_) * height_);
+    for (std::size_t i = 0; i < red0_.size(); ++i) red0_[i] = texture.texels[i * static_cast<std::size_t>(texture.channels)];
+  }
+  prefix_.resize(levels_.size());
+  for (std::size_t k = 0; k < levels_.size(); ++k) {
+    Level& l = levels_[k];
+    l.red = k == 0 && !red0_.empty() ? red0_.data() : l.texels;
+    const std::size_t w = static_cast<std::size_t>(l.width);
+    std::vector<double>& p = prefix_[k];
+    p.resize((w + 1) * static_cast<std::size_t>(l.height));
+    for (std::size_t j = 0; j < static_cast<std::size_t>(l.height); ++j) {
+      const float* t = l.red + j * w;
+      double* row = p.data() + j * (w + 1);
+      row[0] = 0.0;
+      for (std::size_t n = 0; n < w; ++n) row[n + 1] = row[n] + 0.5 * (static_cast<double>(t[n]) + t[n + 1 == w ? 0 : n + 1]);
+    }
+    l.prefix = p.data();
+  }
 }
 
 const Texture& FootprintFilter::level(int k) const {
@@ -146,24 +289,63 @@ float FootprintFilter::grid_mean(const Level& l, Imath::V2f first, Imath::V2f st
   return sum / static_cast<float>(na * nb);
 }
 
+float FootprintFilter::texels(const Level& l, Imath::V2f e) {
+  const float x = e.x * l.per_u, y = e.y * l.per_v;
+  return std::sqrt(x * x + y * y);
+}
+
+float FootprintFilter::exact_mean(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const {
+  // The finest level on which the parallelogram spans at most kMaxExact
+  // texels along each axis (|a_u| + |b_u| in u): at most kMaxExact crossings
+  // of texel centre lines per axis and edge.
+  const auto spans = [&](const Level& l) {
+    return std::max((std::fabs(a.x) + std::fabs(b.x)) * l.per_u, (std::fabs(a.y) + std::fabs(b.y)) * l.per_v);
+  };
+  constexpr float kMax = static_cast<float>(kMaxExact);
+  std::size_t k = 0;
+  while (k + 1 < levels_.size() && spans(levels_[k]) > kMax) ++k;
+  const Level& l = levels_[k];
+  // Past every level: the coarsest, one texel, is the texture's mean.
+  if (spans(l) > kMax) return l.red[0];
+  const RepeatLevel r{l.red, l.prefix, l.width, l.height};
+  const double w = l.width, h = l.height;
+  // The centre in texel coordinates, brought into the first period first
+  // (exact in float; the integral does not change by whole periods).
+  const Imath::V2d c((centre.x - floor_of(centre.x)) * w - 0.5, (centre.y - floor_of(centre.y)) * h - 0.5);
+  const Imath::V2d ea(a.x * w, a.y * h), eb(b.x * w, b.y * h);
+  const double area = std::fabs(ea.x * eb.y - ea.y * eb.x);
+  const double la = ea.length(), lb = eb.length();
+  // Below 1e-9 of the edges' product the footprint is a segment (the
+  // boundary integral would cancel to nothing but rounding).
+  if (area > 1e-9 * la * lb && area > 0.0) return static_cast<float>(r.parallelogram_mean(c, ea, eb));
+  return static_cast<float>(r.segment_mean(c, la >= lb ? ea : eb));
+}
+
 float FootprintFilter::average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const {
   if (levels_.empty()) return 0.0f;
-  // The edges in level-0 texels; NaN and infinities give 0.
-  const float ax = a.x * width_, ay = a.y * height_, bx = b.x * width_, by = b.y * height_;
-  const float la = std::sqrt(ax * ax + ay * ay), lb = std::sqrt(bx * bx + by * by);
-  if (!(la + lb < 1e30f) || !(std::fabs(centre.x) + std::fabs(centre.y) < 1e30f)) return 0.0f;
+  // NaN and infinities give 0.
+  if (!(std::fabs(a.x) + std::fabs(a.y) + std::fabs(b.x) + std::fabs(b.y) < 1e30f) ||
+      !(std::fabs(centre.x) + std::fabs(centre.y) < 1e30f))
+    return 0.0f;
   // The finest level on which the shorter edge spans at most 2 texels and
-  // the longer at most kMaxSamples.
-  const float shorter = std::min(la, lb), longer = std::max(la, lb);
+  // the longer at most kMaxSamples; level 0 (small footprints), else the
+  // exact mean when the texture repeats.
+  const auto small = [](float ta, float tb) {
+    return std::min(ta, tb) <= 2.0f && std::max(ta, tb) <= static_cast<float>(kMaxSamples);
+  };
   std::size_t k = 0;
-  while (k + 1 < levels_.size() &&
-         (shorter > 2.0f * levels_[k].scale || longer > static_cast<float>(kMaxSamples) * levels_[k].scale))
+  float ta = texels(levels_[0], a), tb = texels(levels_[0], b);
+  if (!small(ta, tb) && repeat_) return exact_mean(centre, a, b);
+  while (k + 1 < levels_.size() && !small(ta, tb)) {
     ++k;
+    ta = texels(levels_[k], a);
+    tb = texels(levels_[k], b);
+  }
   const Level& l = levels_[k];
   // One tap per level texel of each edge, to the nearest whole number: the
   // taps' bilinear tents (one texel wide each side) then cover the edge.
-  const int na = std::clamp(static_cast<int>(std::min(la / l.scale, 64.0f) + 0.5f), 1, kMaxSamples);
-  const int nb = std::clamp(static_cast<int>(std::min(lb / l.scale, 64.0f) + 0.5f), 1, kMaxSamples);
+  const int na = std::clamp(static_cast<int>(std::min(ta, 64.0f) + 0.5f), 1, kMaxSamples);
+  const int nb = std::clamp(static_cast<int>(std::min(tb, 64.0f) + 0.5f), 1, kMaxSamples);
   const Imath::V2f step_a = a / static_cast<float>(na), step_b = b / static_cast<float>(nb);
   const Imath::V2f first = centre - (a - step_a) * 0.5f - (b - step_b) * 0.5f;
   return repeat_ ? grid_mean<true>(l, first, step_a, step_b, na, nb)

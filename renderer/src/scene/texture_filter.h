@@ -8,14 +8,26 @@
 // A footprint is a parallelogram in texture space, centre c and full edge
 // vectors a (along range) and b (across the beam):
 //   {c + s a + t b : s, t in [-1/2, 1/2]}.
-// Its mean is estimated from a pyramid of box-filtered levels (mip-maps):
-// the finest level on which the shorter edge spans at most 2 texels and the
-// longer at most kMaxSamples, sampled bilinearly on a grid of n_a x n_b
-// midpoints of the parallelogram, one per level texel along each edge.
-// Texture detail finer than the footprint is thus averaged, not aliased,
-// whatever the texel size; and the cost of a lookup is bounded (at most
-// kMaxSamples x 2 bilinear taps), a few taps for footprints a few texels
-// wide (what textures/README.md recommends).
+// Its mean is taken in one of two ways, by the footprint's size in texels:
+// - Small footprints (the shorter edge at most 2 texels, the longer at most
+//   kMaxSamples: textures at the sonar's scale, textures/README.md): the
+//   mean of n_a x n_b bilinear lookups on a grid of midpoints of the
+//   parallelogram, one per texel along each edge, on the texture itself.
+// - Larger ones, on a texture that repeats on both axes: the exact integral
+//   of the bilinear interpolant over the parallelogram, by Green's theorem
+//   (the area integral of f is the boundary integral of F dy, F the
+//   integral of f along rows, kept per row as a prefix table), on the finest
+//   level of a pyramid of box-filtered levels (mip-maps) on which the longer
+//   edge spans at most kMaxExact texels. Along each edge F is a cubic
+//   between the edge's crossings of texel centre lines, so a 2-point Gauss
+//   rule per piece is exact. A footprint of zero area (one point, or one
+//   edge zero) is the exact mean along its segment, or the bilinear value.
+// - Larger ones on other wrap modes: bilinear lookups on a grid as above, on
+//   the finest level on which the shorter edge spans at most 2 texels and
+//   the longer at most kMaxSamples.
+// Texture detail finer than the footprint is thus averaged, not aliased; the
+// pyramid blurs by at most one level texel, under 1/kMaxExact of the
+// footprint, and the cost of a lookup is bounded.
 #include <cstddef>
 #include <vector>
 
@@ -29,6 +41,7 @@ namespace sonar {
 class FootprintFilter {
  public:
   static constexpr int kMaxSamples = 8;
+  static constexpr int kMaxExact = 16;
 
   FootprintFilter() = default;
   // Level 0 reads `texture` in place (it must outlive the filter); the
@@ -51,21 +64,33 @@ class FootprintFilter {
 
  private:
   // One level as the lookups read it: texels of `stride` floats (the red
-  // channel first), `scale` level-0 texels per level texel (the smaller of
-  // the two axes'), and a sampler for wrap modes other than Repeat.
+  // channel first), its texels per unit of u and of v (0 for an axis of one
+  // texel, along which the interpolant is constant), a sampler for wrap modes other than Repeat; with Repeat
+  // on both axes, the red channel alone (`red`, one float a texel) and each
+  // row's integral of the interpolant from x = 0 to n, n = 0..width
+  // (`prefix`, width + 1 doubles a row; texel coordinates, texel centres at
+  // whole numbers).
   struct Level {
     const float* texels = nullptr;
     int width = 0, height = 0, stride = 1;
-    float scale = 1.0f;
+    float per_u = 1.0f, per_v = 1.0f;
     TextureSampler sampler;
+    const float* red = nullptr;
+    const double* prefix = nullptr;
   };
   template <bool kRepeat>
   float grid_mean(const Level& l, Imath::V2f first, Imath::V2f step_a, Imath::V2f step_b, int na, int nb) const;
+  float exact_mean(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const;
+  // An edge's length in the texels of level l; an axis of one texel does
+  // not count (the interpolant is constant along it).
+  static float texels(const Level& l, Imath::V2f e);
 
   int width_ = 0, height_ = 0;
   bool repeat_ = false;                    // both axes wrap with Repeat
   std::vector<Texture> coarse_;            // levels 1.., each about half the last
   std::vector<Level> levels_;              // levels 0..
+  std::vector<float> red0_;                // level 0's red channel, if it has more channels
+  std::vector<std::vector<double>> prefix_;  // Repeat only: each level's row integrals
 };
 
 // The reflectivity a material gives a hit: factor * texture(uv), the texture

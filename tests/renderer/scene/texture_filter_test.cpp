@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #include "scene/texture_filter.h"
@@ -86,6 +87,93 @@ TEST(FootprintFilter, MeanOfACosineFollowsTheSincOfTheWidth) {
   }
   // Across (b) as along (a): the filter is symmetric in its two edges.
   EXPECT_NEAR(f.average(V2f(0.03f, 0.5f), V2f(0.0f), V2f(static_cast<float>(lambda), 0.0f)), 0.5, 0.25 * 0.025);
+}
+
+// The bilinear interpolant of a Repeat texture at uv, written out here (in
+// double) apart from the sampler and the filter.
+double interpolant(const Texture& t, double u, double v) {
+  const double x = u * t.width - 0.5, y = v * t.height - 0.5;
+  const double fx = std::floor(x), fy = std::floor(y);
+  const auto at = [&](double i, double j) {
+    const long long w = t.width, h = t.height;
+    const long long ii = ((static_cast<long long>(i) % w) + w) % w, jj = ((static_cast<long long>(j) % h) + h) % h;
+    return static_cast<double>(t.texels[static_cast<std::size_t>(jj * w + ii)]);
+  };
+  const double gx = x - fx, gy = y - fy;
+  const double top = at(fx, fy) + gx * (at(fx + 1, fy) - at(fx, fy));
+  const double bottom = at(fx, fy + 1) + gx * (at(fx + 1, fy + 1) - at(fx, fy + 1));
+  return top + gy * (bottom - top);
+}
+
+// The mean of the interpolant over the parallelogram c + s a + t b by the
+// midpoint rule on n x n cells of (s, t). The interpolant is continuous and
+// bilinear between texel centre lines, so the rule's error is O(1/n^2): at
+// n = 1200 under 1e-6 of the texture's range for footprints of up to 16
+// texels a side (second differences of at most 2 per texel^2).
+double brute_force_mean(const Texture& t, V2f c, V2f a, V2f b, int n = 1200) {
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double s = (i + 0.5) / n - 0.5, r = (j + 0.5) / n - 0.5;
+      sum += interpolant(t, c.x + s * a.x + r * b.x, c.y + s * a.y + r * b.y);
+    }
+  return sum / (static_cast<double>(n) * n);
+}
+
+TEST(FootprintFilter, LargeFootprintsAreTheExactMeanOfTheInterpolant) {
+  // White noise on 64 x 48 texels (Repeat), footprints of 2.2 to 11 texels
+  // a side (the shorter edge over 2 and at most 16 texels across on each
+  // axis: the exact path on level 0), rotated by 0 to 70 degrees, some
+  // across the texture's wrap; against the midpoint rule above. Bit-level agreement is not expected (float inputs, double
+  // sums): within 2e-6 of the texels' range of 1.
+  Texture t = make(64, 48, WrapMode::Repeat, [](double, double) { return 0.0; });
+  std::uint64_t state = 12345;
+  for (float& x : t.texels) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    x = static_cast<float>((state >> 40) & 0xFFFFFF) / 16777216.0f;
+  }
+  const FootprintFilter f(t);
+  const double tx = 1.0 / 64, ty = 1.0 / 48;  // one texel in u, v
+  for (double angle_deg : {0.0, 13.0, 45.0, 70.0})
+    for (auto [la, lb] : {std::pair{2.5, 3.0}, std::pair{4.0, 11.0}, std::pair{9.0, 2.2}})
+      for (V2f c : {V2f(0.41f, 0.37f), V2f(0.01f, 0.99f), V2f(-3.2f, 7.05f)}) {
+        const double th = angle_deg * kPi / 180;
+        const V2f a(static_cast<float>(la * std::cos(th) * tx), static_cast<float>(la * std::sin(th) * ty));
+        const V2f b(static_cast<float>(-lb * std::sin(th + 0.2) * tx), static_cast<float>(lb * std::cos(th + 0.2) * ty));
+        EXPECT_NEAR(f.average(c, a, b), brute_force_mean(t, c, a, b), 2e-6)
+            << angle_deg << " deg, " << la << " x " << lb << " texels at " << c;
+      }
+}
+
+TEST(FootprintFilter, SegmentsAreTheExactMeanAlongThem) {
+  // A footprint of zero area (one edge zero), longer than 8 texels: the
+  // exact mean along the segment, against the midpoint rule on 1e5 points.
+  Texture t = make(32, 32, WrapMode::Repeat, [](double u, double v) {
+    return 0.5 + 0.3 * std::sin(2 * kPi * 3 * u) * std::cos(2 * kPi * 2 * v);
+  });
+  t.texels[100] = 1.0f;  // a kink the segment crosses
+  const FootprintFilter f(t);
+  const V2f c(0.1f, 0.1f), e(0.4f, 0.3f);  // 12.8 x 9.6 texels
+  double sum = 0.0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    const double s = (i + 0.5) / n - 0.5;
+    sum += interpolant(t, c.x + s * e.x, c.y + s * e.y);
+  }
+  EXPECT_NEAR(f.average(c, e, V2f(0.0f)), sum / n, 2e-6);
+  EXPECT_NEAR(f.average(c, V2f(0.0f), e), sum / n, 2e-6);
+}
+
+TEST(FootprintFilter, AnAxisOfOneTexelDoesNotCoarsenTheLevel) {
+  // A cosine of 16 texels a period on a texture one texel high (what a wave
+  // along one axis needs): a footprint 12 texels along u and 40 texel
+  // heights along v must be the exact mean over its 12 texels in u, not the
+  // texture's mean (which a level chosen by the v axis's texels would give).
+  const Texture t = make(256, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.5 * std::cos(2 * kPi * 16 * u); });
+  const FootprintFilter f(t);
+  const V2f c(0.0f, 0.5f), a(12.0f / 256, 0.0f), b(0.0f, 40.0f);
+  EXPECT_NEAR(f.average(c, a, b), brute_force_mean(t, c, a, b, 600), 2e-6);
+  EXPECT_GT(f.average(c, a, b), 0.6f);  // 0.5 + 0.5 sinc(12 / 16) = 0.65 (the mean: 0.5)
 }
 
 TEST(FootprintFilter, BadInputGivesZeroNotGarbage) {
