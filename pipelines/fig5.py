@@ -24,7 +24,7 @@ for _path in (REPO, HERE):
     if str(_path) not in sys.path:
         sys.path.insert(0, str(_path))
 
-from paper_datasets import SEABED_TEXTURES, TRAJECTORIES, noise_seed as dataset_noise_seed  # noqa: E402
+from paper_datasets import SEABED_TEXTURES, TRAJECTORIES, range_window, noise_seed as dataset_noise_seed  # noqa: E402
 
 SEABED_SIZE = (12.0, 12.0)          # metres
 GENERATED_TEXELS = 1024             # a generated texture tile of 1024 x 1024 texels, repeated over the seabed
@@ -65,11 +65,14 @@ def bar_placements():
     return placements
 
 
-def build_scene(context, api, texture="gaussian", trajectory="xy", seed=1, relief_m=0.0, noise_seed=None):
+def build_scene(context, api, texture="gaussian", trajectory="xy", seed=1, relief_m=0.0, noise_seed=None,
+                range_m=None):
     """Builds the scenario in the (empty) scene; returns the sonar object.
 
     seed: the generated seabed texture's; noise_seed: the sonar's (default: the dataset's own,
-    paper_datasets.noise_seed(texture, trajectory, seed)).
+    paper_datasets.noise_seed(texture, trajectory, seed)); range_m: (min, max) range window in metres
+    (default the preset's, 0-5 m), set after the seabed's texture is scaled to the preset's resolution
+    cell: a window zooms the image on the same seabed (docs/seabeds), it does not change it.
     """
     if texture not in SEABED_TEXTURES:
         raise api.SonarError(f"unknown seabed texture {texture!r} ({', '.join(SEABED_TEXTURES)})")
@@ -84,6 +87,10 @@ def build_scene(context, api, texture="gaussian", trajectory="xy", seed=1, relie
     context.scene.frame_set(context.scene.frame_start)  # the texture is scaled to the sonar at its start pose
     api.add_seabed(collection, size=SEABED_SIZE, texture=texture, resolution=GENERATED_TEXELS, seed=seed,
                    relief_m=relief_m, sonar=sonar)
+    if range_m is not None:
+        if not 0.0 <= range_m[0] < range_m[1]:
+            raise api.SonarError(f"range window {range_m[0]:g}-{range_m[1]:g} m: needs 0 <= min < max")
+        sonar.sonar.range_min_m, sonar.sonar.range_max_m = range_m
     for n, centre in enumerate(t_cuboid_centres(), 1):
         api.add_box(collection, f"Cuboid {n}", CUBOID, centre, reflectivity=CUBOID_REFLECTIVITY)
     for n, (centre, yaw) in enumerate(bar_placements(), 1):
@@ -104,6 +111,8 @@ def parse_args(argv):
     p.add_argument("--seed", type=int, default=1, help="seed of a generated seabed texture")
     p.add_argument("--relief", type=float, default=0.0, help="seabed relief std in metres (generated seabeds)")
     p.add_argument("--noise-seed", type=int, help="the sonar's noise seed (default: the dataset's own)")
+    p.add_argument("--range", type=range_window, metavar="MIN:MAX",
+                   help="the sonar's range window in metres (default the preset's, 0:5)")
     p.add_argument("--export", required=True, help="dataset folder to write (scene.gltf, poses.csv, sonar.json)")
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--save-blend", help="also save the scene as this .blend file")
@@ -118,7 +127,8 @@ def main(argv):
     api.register()
     try:
         empty_scene(bpy)
-        build_scene(bpy.context, api, args.texture, args.trajectory, args.seed, args.relief, args.noise_seed)
+        build_scene(bpy.context, api, args.texture, args.trajectory, args.seed, args.relief, args.noise_seed,
+                    args.range)
         folder = api.export_dataset(bpy.context, args.export, overwrite=args.overwrite)
         if args.save_blend:
             bpy.ops.wm.save_as_mainfile(filepath=str(pathlib.Path(args.save_blend).resolve()))

@@ -13,6 +13,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import time
 
 HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -21,20 +22,23 @@ sys.path.insert(0, str(HERE))
 
 from blender_addon.core import SonarError, renderer_cli  # noqa: E402
 from blender_addon.core.poses import read_pose_csv  # noqa: E402
-from paper_datasets import NOISE_SEED_MAX, SEABED_TEXTURES, TRAJECTORIES, noise_seed  # noqa: E402
+from paper_datasets import NOISE_SEED_MAX, SEABED_TEXTURES, TRAJECTORIES, noise_seed, range_window  # noqa: E402
 # The README's demo: trajectory 2 over the Gaussian seabed, all 300 frames (well under a minute on 2 cores).
 DEMO = {"texture": "gaussian", "trajectory": "xy", "out": REPO / "out" / "demo"}
 
 
+def newest_built(subpath):
+    """The most recently built build*/<subpath> of the repository, or None."""
+    built = [b / subpath for b in REPO.glob("build*")]
+    built = [c for c in built if c.is_file() and os.access(c, os.X_OK)]
+    return str(max(built, key=lambda c: c.stat().st_mtime)) if built else None
+
+
 def find_renderer(explicit):
     """--renderer, $SONAR_RENDER, PATH, then the newest of the project's build*/renderer/sonar-render."""
-    found = renderer_cli.find_sonar_render(explicit or "")
+    found = renderer_cli.find_sonar_render(explicit or "") or newest_built("renderer/sonar-render")
     if found:
         return found
-    built = [b / "renderer" / "sonar-render" for b in REPO.glob("build*")]
-    built = [c for c in built if c.is_file() and os.access(c, os.X_OK)]
-    if built:
-        return str(max(built, key=lambda c: c.stat().st_mtime))  # the most recently built
     raise SonarError("sonar-render not found: build it (scripts/build.sh), or pass --renderer PATH")
 
 
@@ -48,6 +52,8 @@ def parse_args(argv):
                    help="the renderer's noise seed (default: the dataset's own, from texture, trajectory and --seed)")
     p.add_argument("--relief", type=float, default=0.0,
                    help="macro-texture: std (m) of a seabed height relief from the same noise (generated seabeds)")
+    p.add_argument("--range", type=range_window, metavar="MIN:MAX",
+                   help="the sonar's range window in metres (default the preset's, 0:5)")
     p.add_argument("--out", help="dataset folder (default out/fig5_<texture>_<trajectory>)")
     p.add_argument("--limit", type=int, help="render only the first N frames (all are exported)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
@@ -82,6 +88,8 @@ def export_with_blender(args, export_dir):
         command.append("--overwrite")
     if args.relief:
         command += ["--relief", str(args.relief)]
+    if args.range:
+        command += ["--range", f"{args.range[0]!r}:{args.range[1]!r}"]
     try:
         done = subprocess.run(command, capture_output=True, text=True)
     except OSError as error:
@@ -91,28 +99,38 @@ def export_with_blender(args, export_dir):
         raise SonarError(lines[-1] if lines else f"blender failed (exit {done.returncode}):\n{done.stderr[-2000:]}")
 
 
+def build_dataset(args, log=print):
+    """Exports args' dataset with Blender and renders it; returns (frames rendered, {"export": s, "render": s}),
+    wall-clock seconds of each step. Raises SonarError."""
+    renderer = find_renderer(args.renderer)
+    export_dir, images_dir = args.out / "export", args.out / "images"
+    if not args.overwrite and (export_dir.exists() or images_dir.exists()):
+        raise SonarError(f"{args.out}: a dataset already exists there (--overwrite to replace it)")
+    log(f"building the Fig. 5 scene ({args.texture} seabed, {args.trajectory} trajectory, "
+        f"noise seed {args.noise_seed}) in Blender...")
+    started = time.monotonic()
+    export_with_blender(args, export_dir)
+    exported = time.monotonic()
+    frames = [p.frame for p in read_pose_csv(export_dir / "poses.csv")]
+    window = (frames[0], frames[0] + args.limit) if args.limit else None
+    extra = [flag for flag, on in (("--overwrite", args.overwrite), ("--exr", args.exr), ("--fan", args.fan)) if on]
+    if args.threads:
+        extra += ["--threads", str(args.threads)]
+    extra += ["--png-compression", args.png_compression, "--embree-isa", args.embree_isa]
+    count = len(frames) if window is None else min(args.limit, len(frames))
+    log(f"rendering {count} of {len(frames)} frames with {renderer}...")
+    renderer_cli.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])
+    return count, {"export": exported - started, "render": time.monotonic() - exported}
+
+
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        renderer = find_renderer(args.renderer)
-        export_dir, images_dir = args.out / "export", args.out / "images"
-        if not args.overwrite and (export_dir.exists() or images_dir.exists()):
-            raise SonarError(f"{args.out}: a dataset already exists there (--overwrite to replace it)")
-        print(f"building the Fig. 5 scene ({args.texture} seabed, {args.trajectory} trajectory, "
-              f"noise seed {args.noise_seed}) in Blender...")
-        export_with_blender(args, export_dir)
-        frames = [p.frame for p in read_pose_csv(export_dir / "poses.csv")]
-        window = (frames[0], frames[0] + args.limit) if args.limit else None
-        extra = [flag for flag, on in (("--overwrite", args.overwrite), ("--exr", args.exr), ("--fan", args.fan)) if on]
-        if args.threads:
-            extra += ["--threads", str(args.threads)]
-        extra += ["--png-compression", args.png_compression, "--embree-isa", args.embree_isa]
-        count = len(frames) if window is None else min(args.limit, len(frames))
-        print(f"rendering {count} of {len(frames)} frames with {renderer}...")
-        renderer_cli.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])
+        count, _seconds = build_dataset(args)
     except SonarError as error:
         print(f"make_dataset: {error}", file=sys.stderr)
         return 1
+    images_dir = args.out / "images"
     print(f"sonar images: {images_dir}/frame_*.png ({count} frames; ground truth poses: {images_dir}/poses_gt.csv)")
     return 0
 

@@ -2,6 +2,7 @@
 
 Blender-free: make_dataset.py, seabed_gallery.py and, inside Blender, fig5.py import it.
 """
+import argparse
 import hashlib
 
 SEABED_TEXTURES = ("gaussian", "perlin_low", "perlin_high", "photo_mud", "photo_gravel", "photo_rock")
@@ -23,3 +24,14 @@ def noise_seed(texture, trajectory, texture_seed):
     """
     digest = hashlib.sha256(f"{texture}:{trajectory}:{int(texture_seed)}".encode("utf-8")).digest()
     return int.from_bytes(digest[:4], "big") & NOISE_SEED_MAX
+
+
+def range_window(text):
+    """'MIN:MAX' (metres) -> (min, max), for argparse."""
+    try:
+        low, high = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected MIN:MAX in metres, e.g. 2.5:5") from None
+    if not 0.0 <= low < high:
+        raise argparse.ArgumentTypeError(f"{text!r}: needs 0 <= MIN < MAX")
+    return low, high
