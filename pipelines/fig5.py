@@ -4,6 +4,7 @@ Run inside Blender (make_dataset.py does it for you):
 
     blender -b --factory-startup --python-exit-code 1 --python pipelines/fig5.py -- \
         --texture gaussian --trajectory xy --export OUT/export [--overwrite]
+        [--also rotation=OUT2/export ...]     # the same seabed on more trajectories, one Blender start
 
 Scene: a seabed at z = 0 with four 50 x 50 x 2.5 cm cuboids forming a "T"
 and four pairs of parallel bars enclosing them, centred on the origin. The
@@ -99,7 +100,8 @@ def build_scene(context, api, texture="gaussian", trajectory="xy", seed=1, relie
 
 
 def empty_scene(bpy):
-    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.cameras, bpy.data.lights):
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.cameras, bpy.data.lights,
+                       bpy.data.images):
         for item in list(collection):
             collection.remove(item)
 
@@ -114,9 +116,24 @@ def parse_args(argv):
     p.add_argument("--range", type=range_window, metavar="MIN:MAX",
                    help="the sonar's range window in metres (default the preset's, 0:5)")
     p.add_argument("--export", required=True, help="dataset folder to write (scene.gltf, poses.csv, sonar.json)")
+    p.add_argument("--also", action="append", default=[], type=also_export, metavar="TRAJECTORY=DIR",
+                   help="then export the same seabed on another trajectory into DIR, with that dataset's own "
+                        "noise seed (repeatable; one Blender start for several datasets)")
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--save-blend", help="also save the scene as this .blend file")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.save_blend and args.also:
+        p.error("--save-blend saves one scene: not with --also")
+    return args
+
+
+def also_export(text):
+    """'TRAJECTORY=DIR' -> (trajectory, dir), for argparse."""
+    trajectory, _, folder = text.partition("=")
+    if trajectory not in TRAJECTORIES or not folder:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected TRAJECTORY=DIR, TRAJECTORY one of "
+                                         f"{', '.join(TRAJECTORIES)}")
+    return trajectory, folder
 
 
 def main(argv):
@@ -125,11 +142,13 @@ def main(argv):
 
     args = parse_args(argv)
     api.register()
+    folders = []
     try:
-        empty_scene(bpy)
-        build_scene(bpy.context, api, args.texture, args.trajectory, args.seed, args.relief, args.noise_seed,
-                    args.range)
-        folder = api.export_dataset(bpy.context, args.export, overwrite=args.overwrite)
+        for trajectory, export, noise_seed in [(args.trajectory, args.export, args.noise_seed)] + \
+                [(trajectory, export, None) for trajectory, export in args.also]:
+            empty_scene(bpy)
+            build_scene(bpy.context, api, args.texture, trajectory, args.seed, args.relief, noise_seed, args.range)
+            folders.append(api.export_dataset(bpy.context, export, overwrite=args.overwrite))
         if args.save_blend:
             bpy.ops.wm.save_as_mainfile(filepath=str(pathlib.Path(args.save_blend).resolve()))
     except api.SonarError as error:
@@ -137,7 +156,8 @@ def main(argv):
         raise SystemExit(1)
     finally:
         api.unregister()
-    print(f"fig5: exported {folder}")
+    for folder in folders:
+        print(f"fig5: exported {folder}")
 
 
 if __name__ == "__main__":

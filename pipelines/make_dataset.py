@@ -80,7 +80,9 @@ def parse_args(argv):
     return args
 
 
-def export_with_blender(args, export_dir):
+def export_with_blender(args, export_dir, also=()):
+    """Blender exports args' dataset into export_dir, then the same seabed on each (trajectory, folder) of
+    `also` (each with its dataset's own noise seed). Raises SonarError."""
     command = [args.blender, "-b", "--factory-startup", "--python-exit-code", "1",
                "--python", str(HERE / "fig5.py"), "--", "--texture", args.texture, "--trajectory", args.trajectory,
                "--seed", str(args.seed), "--noise-seed", str(args.noise_seed), "--export", str(export_dir)]
@@ -90,6 +92,8 @@ def export_with_blender(args, export_dir):
         command += ["--relief", str(args.relief)]
     if args.range:
         command += ["--range", f"{args.range[0]!r}:{args.range[1]!r}"]
+    for trajectory, folder in also:
+        command += ["--also", f"{trajectory}={folder}"]
     try:
         done = subprocess.run(command, capture_output=True, text=True)
     except OSError as error:
@@ -99,18 +103,19 @@ def export_with_blender(args, export_dir):
         raise SonarError(lines[-1] if lines else f"blender failed (exit {done.returncode}):\n{done.stderr[-2000:]}")
 
 
-def build_dataset(args, log=print):
-    """Exports args' dataset with Blender and renders it; returns (frames rendered, {"export": s, "render": s}),
-    wall-clock seconds of each step. Raises SonarError."""
+def build_dataset(args, log=print, exported=False):
+    """Exports args' dataset with Blender (unless `exported`: OUT/export is already written) and renders it;
+    returns (frames rendered, {"export": s, "render": s}), wall-clock seconds of each step. Raises SonarError."""
     renderer = find_renderer(args.renderer)
     export_dir, images_dir = args.out / "export", args.out / "images"
-    if not args.overwrite and (export_dir.exists() or images_dir.exists()):
+    if not args.overwrite and ((export_dir.exists() and not exported) or images_dir.exists()):
         raise SonarError(f"{args.out}: a dataset already exists there (--overwrite to replace it)")
-    log(f"building the Fig. 5 scene ({args.texture} seabed, {args.trajectory} trajectory, "
-        f"noise seed {args.noise_seed}) in Blender...")
     started = time.monotonic()
-    export_with_blender(args, export_dir)
-    exported = time.monotonic()
+    if not exported:
+        log(f"building the Fig. 5 scene ({args.texture} seabed, {args.trajectory} trajectory, "
+            f"noise seed {args.noise_seed}) in Blender...")
+        export_with_blender(args, export_dir)
+    export_done = time.monotonic()
     frames = [p.frame for p in read_pose_csv(export_dir / "poses.csv")]
     window = (frames[0], frames[0] + args.limit) if args.limit else None
     extra = [flag for flag, on in (("--overwrite", args.overwrite), ("--exr", args.exr), ("--fan", args.fan)) if on]
@@ -120,7 +125,7 @@ def build_dataset(args, log=print):
     count = len(frames) if window is None else min(args.limit, len(frames))
     log(f"rendering {count} of {len(frames)} frames with {renderer}...")
     renderer_cli.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])
-    return count, {"export": exported - started, "render": time.monotonic() - exported}
+    return count, {"export": export_done - started, "render": time.monotonic() - export_done}
 
 
 def main(argv=None):
