@@ -14,10 +14,17 @@ if(SONAR_BLENDER)
     set_tests_properties(pipelines_make_dataset PROPERTIES LABELS "blender;pipelines;end_to_end" TIMEOUT 300
                          ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>")
   endif()
+  if(TARGET sonar-render AND TARGET sonar-register)
+    # The paper's reproduction in miniature: one dataset, 3 frames (the whole one is not a test: ~10 min).
+    add_test(NAME pipelines_reproduce_paper_run COMMAND ${SONAR_PYTHON} -m unittest -v test_reproduce_paper_run
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    set_tests_properties(pipelines_reproduce_paper_run PROPERTIES LABELS "blender;pipelines;end_to_end" TIMEOUT 300
+                         ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>;SONAR_REGISTER=$<TARGET_FILE:sonar-register>")
+  endif()
 endif()
 
-# Blender-free: the per-dataset noise seeds, and seabed_stats.py on synthetic images.
-foreach(_test noise_seed seabed_stats)
+# Blender-free: the per-dataset noise seeds, seabed_stats.py on synthetic images, the paper's tables.
+foreach(_test noise_seed seabed_stats reproduce_paper)
   add_test(NAME pipelines_${_test} COMMAND ${SONAR_PYTHON} -m unittest -v test_${_test}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(pipelines_${_test} PROPERTIES LABELS "python;pipelines" TIMEOUT 120)
