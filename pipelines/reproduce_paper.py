@@ -444,8 +444,20 @@ def paper_markdown(summaries, figures, settings):
     for _name, file in figures:
         caption = captions[file[:-len(".png")]]
         lines += [f"![{caption}]({file})", "", caption, ""]
-    lines += ["## What we reproduce, and what not", "", findings_markdown(findings(summaries)), "",
-              DISCUSSION, ""]
+    lines += ["## What we reproduce, and what not", "", findings_markdown(findings(summaries)), ""]
+    rotation = [summaries[(t, "rotation")] for t in TABLE_ORDER if (t, "rotation") in summaries]
+    if rotation:
+        paper = [PAPER_RMSE["rotation"][t][2] for t in TABLE_ORDER]
+        ours = [s["rmse"]["yaw"] for s in rotation]
+        lines += [
+            "Trajectory 3's z-rot errors: the paper's Table III gives "
+            f"{min(paper):.2f}–{max(paper):.2f}°, about the turn per frame itself ({heading:.2f}° of heading, "
+            f"{rotation[0]['step']['yaw']:.2f}° about body z): an estimate of no turn at all would score that. "
+            f"Ours are {min(ours):.3f}–{max(ours):.3f}°, {100 * min(ours) / rotation[0]['step']['yaw']:.0f}–"
+            f"{100 * max(ours) / rotation[0]['step']['yaw']:.0f} % of the turn. We reproduce the pattern of the "
+            "paper's Table III across axes (small x errors, y errors several times larger), not the size of "
+            "its z-rot errors.", ""]
+    lines += [DISCUSSION, ""]
     return "\n".join(lines)
 
 
@@ -453,8 +465,10 @@ DISCUSSION = """\
 Why the numbers differ from the paper's — the paper does not give what sets them, so these are our choices:
 
 - **Altitude, tilt and range window.** The paper gives none of them. Ours (1 m, 15° down, 2.5–5 m) put the
-  seabed band over most of the image; a steeper or farther view changes the band's length, its brightness
-  across range and the number of seabed pixels, and every RMSE with them.
+  seabed over nearly the whole image; a steeper or farther view changes the band's length, its brightness
+  across range and the number of seabed pixels, and every RMSE with them. The window matters even for the
+  same seabed: its 512 bins over 2.5 m are half as long as over 0–5 m, so each gets half the echo energy
+  (normalized intensity: a bin's share of the elevation) under the same noise.
 - **Texture scale, hence the ordering of the seabeds.** The paper gives no texel size and explains its
   ordering by the independence of neighbouring pixels. Ours follows the sonar's resolution cell
   (`textures/README.md`): Gaussian texels of 9.77 mm (one range bin of the 0–5 m window), Perlin correlation
@@ -463,7 +477,8 @@ Why the numbers differ from the paper's — the paper does not give what sets th
   sees of the Gaussian seabed has less contrast than the Perlin low seabed, whose features are about a
   beam wide (`docs/seabeds/README.md`: band std 21 against 34). Where the Perlin low seabed registers better
   than the Gaussian one, this is why; the smooth Perlin high seabed, with little detail at the scale of a
-  cell, registers worst, as in the paper. A coarser Gaussian texture would move it up.
+  cell, registers worse than Perlin low, as in the paper (where the photographs are worse still). A coarser
+  Gaussian texture would likely move the Gaussian seabed up (not tried here).
 - **Brightness and noise.** The paper's reflectivity in 0–1 summed over a few rays would leave the seabed
   under the noise; we read it on the 0–255 scale (README, *Brightness*) and add the paper's Rayleigh noise to
   the intensity (our reading). The seabed's contrast against the speckle sets how well its texture registers.
