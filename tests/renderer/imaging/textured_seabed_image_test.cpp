@@ -84,12 +84,19 @@ SonarDescription point_sampled(SonarDescription d) {
 // the beam centre's line). Looking the texture up at each ray's hit instead
 // ties it to the rays, 2.3 cm of seabed apart: along the boresight the
 // image then shows the texture in steps of ray intervals (20 % at 10 cm).
+// At 2 cm (1.25 mm texels) a bin's footprint spans 8 x 13 texels and takes
+// the exact mean of the interpolant over its parallelogram: what is left is
+// the parallelogram's straight edges and the bin's even weight along it,
+// bounded here by the 0.5 % (measured 0.25 % along, 0.05 % across;
+// a mip level of 2-texel footprints, the filter's first version, gave 27 %
+// and 20 %).
 TEST(TexturedSeabedImage, DefaultFollowsTheTexture) {
   const SonarDescription d = resolve_sonar("didson300");
   ASSERT_EQ(d.texture_filter, TextureFilter::Footprint);
   const struct {
     double wavelength, direction, bound;
-  } cases[] = {{0.1, 0.0, 0.01}, {0.1, 90.0, 0.01}, {0.5, 0.0, 0.003}, {0.5, 90.0, 0.003}};
+  } cases[] = {{0.02, 0.0, 0.005}, {0.02, 90.0, 0.005}, {0.1, 0.0, 0.01},
+               {0.1, 90.0, 0.01},  {0.5, 0.0, 0.003},   {0.5, 90.0, 0.003}};
   for (const auto& k : cases) {
     const Seabed seabed(cosine_scene(k.wavelength, k.direction));
     const std::vector<double> exact = seabed.exact(d);
