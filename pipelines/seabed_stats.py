@@ -28,89 +28,23 @@ import argparse
 import json
 import math
 import pathlib
-import re
 import sys
 
 import numpy as np
 
-FRAME_PNG = re.compile(r"^frame_(\d+)\.png$")
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from image_stats import frame_files, parse_range, read_exr_rays, read_png, run_command, seabed_hits  # noqa: E402,F401
+
 DEFAULT_MARGIN = 4
-
-
-def parse_range(text, name):
-    """'A:B' -> (A, B) with A < B (A or B may be left out: None)."""
-    match = re.fullmatch(r"\s*(-?\d*)\s*:\s*(-?\d*)\s*", text or "")
-    if not match:
-        raise ValueError(f"{name}: expected A:B, got {text!r}")
-    a, b = (int(g) if g else None for g in match.groups())
-    if a is not None and b is not None and not a < b:
-        raise ValueError(f"{name}: expected A < B, got {text!r}")
-    return a, b
-
-
-def frame_files(folder, frames=None):
-    """{frame number: PNG path} of the folder's frame_NNNNNN.png, within frames=(A, B) if given."""
-    found = {}
-    for path in pathlib.Path(folder).iterdir():
-        match = FRAME_PNG.match(path.name)
-        if match:
-            n = int(match.group(1))
-            if frames is None or ((frames[0] is None or n >= frames[0]) and (frames[1] is None or n < frames[1])):
-                found[n] = path
-    if not found:
-        raise ValueError(f"{folder}: no frame_NNNNNN.png" + (" in that frame range" if frames else ""))
-    return dict(sorted(found.items()))
-
-
-def read_png(path):
-    from PIL import Image  # Debian: python3-pil
-
-    with Image.open(path) as image:
-        if image.mode not in ("L", "I;16", "I"):
-            raise ValueError(f"{path}: expected a grey sonar image, got mode {image.mode}")
-        return np.asarray(image, dtype=np.float64)
-
-
-def read_exr_rays(path):
-    """{channel: H x W float array} of the EXR's 'rays' part (OpenImageIO)."""
-    import OpenImageIO as oiio  # Debian: python3-openimageio
-
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise ValueError(f"{path}: cannot read: {oiio.geterror()}")
-    try:
-        part = 0
-        while image.seek_subimage(part, 0):
-            spec = image.spec()
-            if spec.getattribute("name") == "rays":
-                pixels = image.read_image(format="float")
-                if pixels is None:
-                    raise ValueError(f"{path}: cannot read the rays part: {image.geterror()}")
-                pixels = np.asarray(pixels).reshape(spec.height, spec.width, spec.nchannels)
-                return {name: pixels[:, :, k] for k, name in enumerate(spec.channelnames)}
-            part += 1
-    finally:
-        image.close()
-    raise ValueError(f"{path}: no 'rays' part (not a sonar-render EXR)")
 
 
 def band_from_rays(rays, sonar, margin=DEFAULT_MARGIN):
     """(A, B): the image rows A <= row < B that every beam's seabed hits span, less margin rows at each end."""
-    for needed in ("hit", "range"):
-        if needed not in rays:
-            raise ValueError(f"the EXR's rays part has no '{needed}' layer")
-    bins, r_min, r_max = sonar["range_bins"], sonar["range_min_m"], sonar["range_max_m"]
-    beams, samples = sonar["beams"], sonar.get("azimuth_samples", 1)
-    hit = rays["hit"] > 0.5
-    if hit.shape[1] != beams * samples:
-        raise ValueError(f"the EXR has {hit.shape[1]} ray columns, sonar.json says {beams} x {samples}")
-    if not hit.any():
+    rows, seabed = seabed_hits(rays, sonar)
+    if not (rays["hit"] > 0.5).any():
         raise ValueError("no ray hit anything: no seabed band")
-    if "surface_id" in rays:
-        ids, counts = np.unique(rays["surface_id"][hit], return_counts=True)
-        hit &= rays["surface_id"] == ids[np.argmax(counts)]
-    m = np.ceil((rays["range"] - r_min) / (r_max - r_min) * bins)
-    rows = np.where(hit & (m >= 1) & (m <= bins), bins - m, np.nan)
+    beams = sonar["beams"]
+    rows = np.where(seabed, rows, np.nan)
     per_beam = rows.T.reshape(beams, -1)  # every ray of a beam (its azimuth samples too)
     if np.isnan(per_beam).all(axis=1).any():
         raise ValueError("some beams do not see the seabed: give --rows")
@@ -175,21 +109,12 @@ def main(argv=None):
                    help=f"rows left out at each end of a band found from the EXR (default {DEFAULT_MARGIN})")
     p.add_argument("--json", action="store_true", help="print JSON")
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
-    try:
-        rows = parse_range(args.rows, "--rows") if args.rows else None
-        frames = parse_range(args.frames, "--frames") if args.frames else None
-        stats = dataset_statistics(args.folder, rows, frames, args.margin)
-    except (ValueError, OSError) as error:
-        print(f"seabed_stats: {error}", file=sys.stderr)
-        return 1
-    if args.json:
-        print(json.dumps(stats, indent=2))
-    else:
-        print(f"{stats['frames']} frames, rows {stats['rows'][0]}:{stats['rows'][1]}: mean {stats['mean']:.2f}, std {stats['std']:.2f}, "
-              f"rho_range {stats['rho_range']:.3f}, rho_beam {stats['rho_beam']:.3f}, "
-              f"saturated {100 * stats['saturated']:.2f} %")
-    return 0
-
+    return run_command("seabed_stats", as_json=args.json, compute=lambda: dataset_statistics(
+        args.folder, parse_range(args.rows, "--rows") if args.rows else None,
+        parse_range(args.frames, "--frames") if args.frames else None, args.margin),
+        text=lambda stats: f"{stats['frames']} frames, rows {stats['rows'][0]}:{stats['rows'][1]}: "
+                           f"mean {stats['mean']:.2f}, std {stats['std']:.2f}, rho_range {stats['rho_range']:.3f}, "
+                           f"rho_beam {stats['rho_beam']:.3f}, saturated {100 * stats['saturated']:.2f} %")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -16,8 +16,8 @@ if(SONAR_BLENDER)
   endif()
 endif()
 
-# Blender-free: the per-dataset noise seeds, and seabed_stats.py on synthetic images.
-foreach(_test noise_seed seabed_stats)
+# Blender-free: the per-dataset noise seeds, seabed_stats.py and image_stats.py on synthetic images (and the real pings).
+foreach(_test noise_seed seabed_stats image_stats)
   add_test(NAME pipelines_${_test} COMMAND ${SONAR_PYTHON} -m unittest -v test_${_test}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(pipelines_${_test} PROPERTIES LABELS "python;pipelines" TIMEOUT 120)
