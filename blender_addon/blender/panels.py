@@ -5,13 +5,15 @@ from ..core import SonarError, sonar_description
 from . import seabed, sonar
 
 _GROUPS = (
-    ("Field of view", ("azimuth_aperture_deg", "elevation_aperture_deg", "beams", "rays_per_beam",
+    ("Field of view", ("azimuth_aperture_deg", "elevation_aperture_deg", "beams", "beam_bearings_deg", "rays_per_beam",
                        "azimuth_samples", "elevation_scheme", "edge_subdivisions", "beam_pattern",
+                       "elevation_beam_width_deg",
                        "texture_filter")),
     ("Range", ("range_min_m", "range_max_m", "range_bins")),
-    ("Intensity", ("intensity_mode", "intensity_gain", "intensity_max")),
+    ("Intensity", ("intensity_mode", "intensity_gain", "intensity_max", "intensity_gamma")),
     ("Noise", ("noise_model", "noise_gaussian_mean", "noise_gaussian_std", "noise_rayleigh_offset",
-               "noise_rayleigh_mode", "noise_combine", "seed")),
+               "noise_rayleigh_mode", "noise_combine", "noise_range_resolution_m", "noise_beam_width_deg",
+               "noise_scatterer_spacing_m", "noise_receiver_noise", "seed")),
 )
 assert {k for _, keys in _GROUPS for k in keys} | {"name", "description", "source"} == set(
     sonar_description.FIELDS_BY_KEY), "every sonar field has a place in the panel"

@@ -12,6 +12,8 @@ def _sonar_field_property(field):
     common = {"name": field.label, "update": sonar.on_settings_edited}
     if field.kind == "string":
         return StringProperty(default=field.default, **common)
+    if field.kind == "floats":  # kept as its JSON text ("" = none), see sonar.description
+        return StringProperty(default="", **common)
     if field.kind == "enum":
         return EnumProperty(items=[(v, v.capitalize(), "") for v in field.items], default=field.default, **common)
     limits = {}

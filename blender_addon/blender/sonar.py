@@ -1,4 +1,6 @@
 """The sonar object: a wire fan of its field of view whose local +X is the boresight."""
+import json
+
 import bpy
 import numpy as np
 
@@ -18,6 +20,11 @@ def description(obj):
     for f in sonar_description.FIELDS:
         value = getattr(obj.sonar, f.key)
         # Blender stores floats in single precision: write the shortest decimal that reads back to it.
+        if f.kind == "floats":
+            try:
+                value = json.loads(value) if value.strip() else []
+            except ValueError:
+                raise SonarError(f"{obj.name}: field {f.dotted}: must be a JSON array of numbers, got {value!r}") from None
         flat[f.key] = float(str(np.float32(value))) if f.kind == "float" else value
     return sonar_description.unflatten(flat)
 
@@ -27,6 +34,8 @@ def set_description(obj, desc):
     _bulk_edit = True
     try:
         for key, value in sonar_description.flatten(desc).items():
+            if sonar_description.FIELDS_BY_KEY[key].kind == "floats":
+                value = json.dumps(list(value)) if value else ""
             setattr(obj.sonar, key, value)
     finally:
         _bulk_edit = False

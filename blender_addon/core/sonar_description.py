@@ -16,7 +16,7 @@ from .resources import preset_dir
 @dataclass(frozen=True)
 class Field:
     path: tuple          # JSON path, e.g. ("noise", "gaussian_std")
-    kind: str            # "string", "float", "int" or "enum"
+    kind: str            # "string", "float", "int", "enum" or "floats" (a list of numbers)
     default: object
     label: str
     minimum: float = None
@@ -42,6 +42,7 @@ FIELDS = (
     Field(("azimuth_aperture_deg",), "float", 29.0, "Azimuth aperture (deg)", 0.0, 360.0, exclusive=True),
     Field(("elevation_aperture_deg",), "float", 14.0, "Elevation aperture (deg)", 0.0, 180.0, exclusive=True),
     Field(("beams",), "int", 96, "Beams", 1, 65536),
+    Field(("beam_bearings_deg",), "floats", (), "Beam bearings (deg)"),
     Field(("rays_per_beam",), "int", 700, "Rays per beam", 1, 1048576),
     Field(("azimuth_samples",), "int", 1, "Azimuth samples", 1, 1024),
     Field(("range_bins",), "int", 512, "Range bins", 1, 1048576),
@@ -50,16 +51,22 @@ FIELDS = (
     Field(("intensity", "mode"), "enum", "paper", "Intensity", items=("paper", "normalized")),
     Field(("intensity", "gain"), "float", 1.0, "Gain", 0.0, exclusive=True),
     Field(("intensity", "max"), "float", 255.0, "Max intensity", 0.0, exclusive=True),
+    Field(("intensity", "gamma"), "float", 1.0, "Gamma of the 8-bit image", 0.1, 1.0),
     Field(("elevation_scheme",), "enum", "paper", "Elevation rays", items=("paper", "stratified", "footprint")),
     Field(("edge_subdivisions",), "int", 1, "Edge subdivisions", 1, 1024),
     Field(("beam_pattern",), "enum", "uniform", "Beam pattern", items=("uniform", "sinc")),
+    Field(("elevation_beam_width_deg",), "float", 0.0, "Elevation beam width (deg)", 0.0, 180.0),
     Field(("texture_filter",), "enum", "footprint", "Texture filter", items=("footprint", "point")),
-    Field(("noise", "model"), "enum", "paper", "Noise", items=("paper", "none")),
+    Field(("noise", "model"), "enum", "paper", "Noise", items=("paper", "none", "speckle")),
     Field(("noise", "gaussian_mean"), "float", 35.0, "Gaussian mean"),
     Field(("noise", "gaussian_std"), "float", 8.0, "Gaussian std", 0.0),
     Field(("noise", "rayleigh_offset"), "float", 50.0, "Rayleigh offset"),
     Field(("noise", "rayleigh_mode"), "float", 70.0, "Rayleigh mode"),
     Field(("noise", "combine"), "enum", "add", "Noise combine", items=("add", "multiply")),
+    Field(("noise", "range_resolution_m"), "float", 0.0, "Speckle range resolution (m)", 0.0),
+    Field(("noise", "beam_width_deg"), "float", 0.0, "Speckle beam width (deg)", 0.0),
+    Field(("noise", "scatterer_spacing_m"), "float", 0.0, "Scatterer spacing (m)", 0.0),
+    Field(("noise", "receiver_noise"), "float", 0.0, "Receiver noise power", 0.0),
     Field(("seed",), "int", 1, "Seed", 0, INT32_MAX),
 )
 FIELDS_BY_KEY = {f.key: f for f in FIELDS}
@@ -74,6 +81,15 @@ def _check_value(field, value, source):
         if not isinstance(value, str):
             _fail(source, field.dotted, f"must be a string, got {value!r}")
         return value
+    if field.kind == "floats":
+        if not isinstance(value, (list, tuple)):
+            _fail(source, field.dotted, f"must be an array of numbers, got {value!r}")
+        for i, x in enumerate(value):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                _fail(source, f"{field.dotted}[{i}]", f"must be a number, got {x!r}")
+            if not math.isfinite(x):
+                _fail(source, f"{field.dotted}[{i}]", f"must be finite, got {x!r}")
+        return [float(x) for x in value]
     if field.kind == "enum":
         if value not in field.items:
             _fail(source, field.dotted, f"must be one of {', '.join(field.items)}, got {value!r}")
@@ -153,6 +169,14 @@ def check(description, source):
         _check_value(f, value, source)
     if not description["range_max_m"] > description["range_min_m"]:
         _fail(source, "range_max_m", f"must be > range_min_m ({description['range_min_m']:g})")
+    bearings, half = description["beam_bearings_deg"], description["azimuth_aperture_deg"] / 2
+    if bearings and len(bearings) != description["beams"]:
+        _fail(source, "beam_bearings_deg", f"must list one bearing per beam ({description['beams']}), got {len(bearings)}")
+    for i, x in enumerate(bearings):
+        if not abs(x) <= half:
+            _fail(source, f"beam_bearings_deg[{i}]", f"must be within +-azimuth_aperture_deg / 2 ({half:g}), got {x:g}")
+        if i > 0 and not x > bearings[i - 1]:
+            _fail(source, f"beam_bearings_deg[{i}]", f"must be greater than the bearing before it ({bearings[i - 1]:g})")
     noise = description["noise"]
     if not noise["rayleigh_mode"] >= noise["rayleigh_offset"]:
         _fail(source, "noise.rayleigh_mode", f"must be >= noise.rayleigh_offset ({noise['rayleigh_offset']:g})")

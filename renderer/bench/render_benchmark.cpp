@@ -13,7 +13,10 @@
 //   Paper:   DIDSON 300 as the paper casts it (didson300_paper: 96 beams x 700
 //            equally spaced rays, 512 bins, plain sums);
 //   Default: the didson300 preset (footprint splatting over 64 rays with
-//            refinement at depth jumps; the baseline casts the 64 rays only).
+//            refinement at depth jumps; the baseline casts the 64 rays only);
+//   Realism: didson300 with the physically based models in place of the
+//            paper's noise (frozen speckle, imaging/speckle.h), timed beside
+//            Default to give their cost.
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -25,12 +28,14 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/process.h"
 #include "imaging/image_formation.h"
 #include "imaging/noise.h"
+#include "imaging/speckle.h"
 #include "output/image_writer.h"
 #include "gltf/gltf_scene_loader.h"
 #include "render/render_job.h"
@@ -64,9 +69,22 @@ void frames_per_second(benchmark::State& state) {
       static_cast<double>(inputs().trajectory.poses.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// A preset id, or "realism:<id>": the preset with the physically based models.
+sonar::SonarDescription bench_sonar(const std::string& name) {
+  const std::string prefix = "realism:";
+  if (name.compare(0, prefix.size(), prefix) != 0) return sonar::resolve_sonar(name);
+  sonar::SonarDescription d = sonar::resolve_sonar(name.substr(prefix.size()));
+  d.noise.model = sonar::NoiseModel::Speckle;
+  d.noise.range_resolution_m = 3.0 * (d.range_max_m - d.range_min_m) / d.range_bins;
+  d.noise.beam_width_deg = 2.0 * d.azimuth_aperture_deg / d.beams;
+  d.noise.receiver_noise = 4.0;
+  d.gamma = 0.5;
+  return d;
+}
+
 void BM_Renderer(benchmark::State& state, const char* preset) {
   const Inputs& in = inputs();
-  const sonar::SonarDescription sonar = sonar::resolve_sonar(preset);
+  const sonar::SonarDescription sonar = bench_sonar(preset);
   const fs::path out = fs::temp_directory_path() / ("sonar_bench_" + std::to_string(::getpid()));
   sonar::RenderSettings settings;
   settings.out_dir = out;
@@ -104,7 +122,9 @@ enum class Stage { BareCast, Cast, FormImage, Noise, WritePng };
 
 void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   const Inputs& in = inputs();
-  const sonar::SonarDescription sonar = sonar::resolve_sonar(preset);
+  const sonar::SonarDescription sonar = bench_sonar(preset);
+  const std::unique_ptr<sonar::SpeckleModel> speckle =
+      sonar.noise.model == sonar::NoiseModel::Speckle ? std::make_unique<sonar::SpeckleModel>(sonar) : nullptr;
   // Cast and filtered as FrameRenderer does (textures per the description).
   sonar::RayCaster caster(in.scene, nullptr, sonar::EmbreeIsa::Auto, sonar.texture_filter);
   const sonar::RayPattern pattern = sonar::make_ray_pattern(sonar);
@@ -134,10 +154,17 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   std::vector<sonar::EdgeRefinement> refinements(poses.size());
   std::vector<sonar::IntensityImage> images(poses.size());
   std::vector<sonar::FinalImage> finals(poses.size());
+  sonar::SpeckleBuffers speckle_buffers;
+  const auto noise = [&](std::size_t k, sonar::FinalImage& out) {
+    if (speckle)
+      speckle->apply(images[k], pattern, rays[k], in.trajectory.poses[k], out, speckle_buffers);
+    else
+      sonar::apply_noise(images[k], sonar, in.trajectory.poses[k].frame, out);
+  };
   for (std::size_t i = 0; i < poses.size(); ++i) {
     cast(poses[i], rays[i], refinements[i]);
     form(rays[i], refinements[i], images[i]);
-    sonar::apply_noise(images[i], sonar, poses[i].frame, finals[i]);
+    noise(i, finals[i]);
   }
   tbb::task_arena one(1);
   sonar::RayLayers layers;
@@ -159,7 +186,7 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
         form(rays[k], refinements[k], image);
         break;
       case Stage::Noise:
-        sonar::apply_noise(images[k], sonar, poses[k].frame, final_image);
+        noise(k, final_image);
         break;
       case Stage::WritePng:
         gray.width = finals[k].cols;
@@ -191,6 +218,7 @@ BENCHMARK_CAPTURE(BM_BareEmbree, Paper, "didson300_paper", true)->Unit(benchmark
 BENCHMARK_CAPTURE(BM_Renderer, Paper, "didson300_paper")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_BareEmbree, Default, "didson300", true)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Default, "didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Renderer, Realism, "realism:didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_BareEmbree, PaperOneRayAtATime, "didson300_paper", false)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
@@ -206,6 +234,7 @@ BENCHMARK_CAPTURE(BM_Stage, Default_Cast, "didson300", Stage::Cast)->Unit(benchm
 BENCHMARK_CAPTURE(BM_Stage, Default_FormImage, "didson300", Stage::FormImage)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_Noise, "didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_WritePng, "didson300", Stage::WritePng)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Realism_Noise, "realism:didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
@@ -230,6 +259,11 @@ int main(int argc, char** argv) {
       std::printf("%-8s renderer %.1f frames/s, bare Embree %.1f frames/s, ratio %.3f (%u hardware threads)\n", sonar,
                   r->second, b->second, r->second / b->second, std::thread::hardware_concurrency());
   }
+  const auto d = reporter.rates.find("BM_Renderer/Default");
+  const auto m = reporter.rates.find("BM_Renderer/Realism");
+  if (d != reporter.rates.end() && m != reporter.rates.end() && m->second > 0)
+    std::printf("Realism  renderer %.1f frames/s, Default %.1f frames/s: the physical models add %.1f %% to a frame\n",
+                m->second, d->second, 100.0 * (d->second / m->second - 1.0));
   const auto r = reporter.rates.find("BM_Renderer/Paper");
   const auto s = reporter.rates.find("BM_BareEmbree/PaperOneRayAtATime");
   if (r != reporter.rates.end() && s != reporter.rates.end() && s->second > 0)

@@ -110,11 +110,20 @@ class SonarDescriptionTest(unittest.TestCase):
                  ({"noise": {"model": "loud"}}, "field noise.model"), ({"range_min_m": 3, "range_max_m": 2},
                                                                      "field range_max_m"),
                  ({"azimuth_aperture_deg": 360}, "field azimuth_aperture_deg"), ({"beams": 2.5}, "integer"),
-                 ({"noise": {"rayleigh_offset": 80}}, "field noise.rayleigh_mode")]
+                 ({"noise": {"rayleigh_offset": 80}}, "field noise.rayleigh_mode"),
+                 ({"intensity": {"gamma": 0.05}}, "field intensity.gamma: must be >= 0.1 and <= 1"),
+                 ({"noise": {"receiver_noise": -1}}, "field noise.receiver_noise: must be >= 0"),
+                 ({"noise": {"beam_width_deg": "wide"}}, "field noise.beam_width_deg")]
         for data, message in cases:
             with self.subTest(data=data):
                 with self.assertRaisesRegex(SonarError, f"^x.json: .*{message}"):
                     sonar_description.parse(data, "x.json")
+
+    def test_speckle_fields(self):
+        d = sonar_description.parse({"intensity": {"gamma": 0.5}, "noise": {"model": "speckle", "receiver_noise": 2,
+                                                                           "range_resolution_m": 0.008}}, "x.json")
+        self.assertEqual((d["intensity"]["gamma"], d["noise"]["model"], d["noise"]["receiver_noise"],
+                          d["noise"]["range_resolution_m"], d["noise"]["beam_width_deg"]), (0.5, "speckle", 2.0, 0.008, 0.0))
 
     def test_dumps_reads_back(self):
         d = sonar_description.load_preset("didson300")

@@ -12,8 +12,9 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
 
 // sinc(x) = sin(pi x) / (pi x) falls to 1/sqrt(2) (sinc^2 to one half, -3 dB)
-// at x = 0.44295; scaling phi by 2 * 0.44295 / E puts the -3 dB points of
-// S(phi) = sinc^2 at the edges of the elevation aperture (phi = +-E/2).
+// at x = 0.44295; scaling phi by 2 * 0.44295 / W puts the -3 dB points of
+// S(phi) = sinc^2 at phi = +-W/2: W = the elevation beam width, or the
+// aperture E (the edges of the fan) when none is given.
 constexpr double kSincHalfPowerX = 0.442946470689452;
 
 double beam_pattern(BeamPattern pattern, double phi, double elevation_aperture) {
@@ -67,8 +68,15 @@ ElevationSample elevation_sample(const SonarDescription& d, int row, int column)
 }  // namespace
 
 double beam_azimuth_rad(const SonarDescription& d, int beam) {
+  if (!d.beam_bearings_deg.empty()) return -d.beam_bearings_deg[static_cast<std::size_t>(beam)] * kDegToRad;
   const double A = d.azimuth_aperture_deg * kDegToRad;
   return A / 2 - (beam + 0.5) * A / d.beams;
+}
+
+double beam_width_rad(const SonarDescription& d, int beam) {
+  if (d.beam_bearings_deg.empty() || d.beams < 2) return d.azimuth_aperture_deg * kDegToRad / d.beams;
+  const int lo = std::max(beam - 1, 0), hi = std::min(beam + 1, d.beams - 1);
+  return (beam_azimuth_rad(d, lo) - beam_azimuth_rad(d, hi)) / (hi - lo);
 }
 
 RayPattern make_ray_pattern(const SonarDescription& d) {
@@ -88,8 +96,9 @@ RayPattern make_ray_pattern(const SonarDescription& d) {
   // Sub-column s of a beam sits at the s-th of azimuth_samples equal midpoints
   // across the beam's width, port to starboard.
   const auto column_azimuth = [&](int col) {
-    return beam_azimuth_rad(d, col / d.azimuth_samples) + beam_width / 2 -
-           (col % d.azimuth_samples + 0.5) * beam_width / d.azimuth_samples;
+    const int beam = col / d.azimuth_samples;
+    const double width = beam_width_rad(d, beam);
+    return beam_azimuth_rad(d, beam) + width / 2 - (col % d.azimuth_samples + 0.5) * width / d.azimuth_samples;
   };
   p.azimuth_rad.resize(static_cast<std::size_t>(cols));
   for (int col = 0; col < cols; ++col) p.azimuth_rad[static_cast<std::size_t>(col)] = static_cast<float>(column_azimuth(col));
@@ -112,7 +121,8 @@ RayPattern make_ray_pattern(const SonarDescription& d) {
       p.elevation_rad[i] = static_cast<float>(e.phi);
       p.elevation_lower_rad[i] = static_cast<float>(e.lower);
       p.elevation_upper_rad[i] = static_cast<float>(e.upper);
-      const double S = beam_pattern(d.beam_pattern, e.phi, E);
+      const double S = beam_pattern(d.beam_pattern, e.phi,
+                                    d.elevation_beam_width_deg > 0.0 ? d.elevation_beam_width_deg * kDegToRad : E);
       p.weight[i] = static_cast<float>(normalized ? S * (e.upper - e.lower) / E / d.azimuth_samples : S);
     }
   }

@@ -33,7 +33,8 @@ struct RayPattern {
   // for; footprint splatting integrates across these.
   std::vector<float> elevation_lower_rad, elevation_upper_rad;
   // The azimuth width one column stands for: the beam spacing A / Nb over
-  // azimuth_samples. Textures are averaged over it (the beam's width).
+  // azimuth_samples (the mean spacing when beams are unequal). Textures are
+  // averaged over it (the beam's width).
   float column_width_rad = 0.0f;
 
   // Rays are cast no farther than this (metres; 0 = unlimited): hits beyond
@@ -46,7 +47,11 @@ struct RayPattern {
 // Deterministic for a given description (stratified jitter is seeded by d.seed).
 RayPattern make_ray_pattern(const SonarDescription& d);
 
-// Beam centre azimuth: theta_b = +A/2 - (b + 0.5) * A / Nb.
+// Beam centre azimuth: theta_b = +A/2 - (b + 0.5) * A / Nb, or -bearing_b
+// when the description lists the beams' bearings.
 double beam_azimuth_rad(const SonarDescription& d, int beam);
+// The azimuth width a beam stands for: A / Nb, or with listed bearings the
+// spacing of its centre from its neighbours' (one-sided at the edges).
+double beam_width_rad(const SonarDescription& d, int beam);
 
 }  // namespace sonar

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 
 namespace sonar {
@@ -33,7 +34,24 @@ PolarGrid::PolarGrid(int rows_, int cols_, const SonarDescription& d)
       half_aperture(d.azimuth_aperture_deg * kPi / 180.0 / 2),
       beam_width(d.azimuth_aperture_deg * kPi / 180.0 / cols_),
       rows(rows_),
-      cols(cols_) {}
+      cols(cols_) {
+  if (!d.beam_bearings_deg.empty() && static_cast<int>(d.beam_bearings_deg.size()) == cols_ && cols_ > 1)
+    for (double bearing : d.beam_bearings_deg) azimuths.push_back(-bearing * kPi / 180.0);
+}
+
+double PolarGrid::tabled_col_of(double theta) const {
+  // azimuths decrease with the column: the first centre at or below theta.
+  const auto it = std::lower_bound(azimuths.begin(), azimuths.end(), theta, std::greater<double>());
+  const std::size_t hi = std::clamp<std::size_t>(static_cast<std::size_t>(it - azimuths.begin()), 1, azimuths.size() - 1);
+  const double a0 = azimuths[hi - 1], a1 = azimuths[hi];
+  return static_cast<double>(hi - 1) + (a0 - theta) / (a0 - a1);
+}
+
+double PolarGrid::tabled_azimuth_of_col(double col) const {
+  const int n = static_cast<int>(azimuths.size());
+  const int i0 = std::clamp(static_cast<int>(std::floor(col)), 0, n - 2);
+  return azimuths[i0] + (col - i0) * (azimuths[i0 + 1] - azimuths[i0]);
+}
 
 FanMapping::FanMapping(int rows, int cols, const SonarDescription& d, int height)
     : rows_(rows), cols_(cols), height_(height) {

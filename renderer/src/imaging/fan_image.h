@@ -23,14 +23,27 @@ struct PolarGrid {
   double range_min, range_max, bin_size;
   double half_aperture, beam_width;
   int rows, cols;
+  // The beams' azimuths when the description lists bearings (unequal
+  // beams), port to starboard; empty for equally spaced beams. Between
+  // centres, columns and azimuths are interpolated linearly; beyond the
+  // outermost ones, by the spacing of the two outermost.
+  std::vector<double> azimuths;
 
   double row_of(double r) const { return rows - ((r - range_min) / bin_size + 0.5); }
-  double col_of(double theta) const { return (half_aperture - theta) / beam_width - 0.5; }
+  double col_of(double theta) const {
+    return azimuths.empty() ? (half_aperture - theta) / beam_width - 0.5 : tabled_col_of(theta);
+  }
   double range_of_row(double row) const { return range_min + (rows - row - 0.5) * bin_size; }
-  double azimuth_of_col(double col) const { return half_aperture - (col + 0.5) * beam_width; }
+  double azimuth_of_col(double col) const {
+    return azimuths.empty() ? half_aperture - (col + 0.5) * beam_width : tabled_azimuth_of_col(col);
+  }
   bool inside(double r, double theta) const {
     return r > range_min && r <= range_max && std::abs(theta) <= half_aperture;
   }
+
+ private:
+  double tabled_col_of(double theta) const;
+  double tabled_azimuth_of_col(double col) const;
 };
 
 // polar: rows = M (row 0 farthest), cols = Nb (col 0 port-most). The fan has

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "imaging/noise_math.h"
 
@@ -9,16 +10,7 @@ namespace sonar {
 
 namespace {
 
-// SplitMix64 finaliser: a strong 64-bit mix, used as a counter-based
-// generator (the draw for pixel i is mix(key + i)). The sequence is defined
-// here, not by a library, and each pixel's draw depends only on (seed, frame,
-// pixel): the bytes are the same whatever the threads or frames rendered.
-inline std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using noise_math::mix;
 
 // Pixels are drawn in blocks: first the Rayleigh(1) radius and the Box-Muller
 // cosine of every pixel of the block (branch-free, vectorised), then the
@@ -45,6 +37,8 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void draw_bl
 
 void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std::int64_t frame,
                  FinalImage& out) {
+  if (d.noise.model == NoiseModel::Speckle)
+    throw std::invalid_argument("apply_noise: the speckle model needs the frame's rays (SpeckleModel)");
   out.rows = intensity.rows;
   out.cols = intensity.cols;
   const std::size_t n = intensity.values.size();
@@ -84,6 +78,16 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
       values[k] = v;
       pixels[k] = static_cast<std::uint8_t>(v * to_byte + 0.5f);  // v >= 0: round half up
     }
+  }
+  if (d.gamma != 1.0) encode_pixels(d, out);
+}
+
+void encode_pixels(const SonarDescription& d, FinalImage& out) {
+  out.pixels.resize(out.values.size());
+  const double per_max = 1.0 / d.max_intensity;
+  for (std::size_t k = 0; k < out.values.size(); ++k) {
+    const double v = std::min(std::max(static_cast<double>(out.values[k]) * per_max, 0.0), 1.0);
+    out.pixels[k] = static_cast<std::uint8_t>(255.0 * (d.gamma == 1.0 ? v : std::pow(v, d.gamma)) + 0.5);
   }
 }
 

@@ -11,6 +11,17 @@
 
 namespace sonar::noise_math {
 
+// SplitMix64 finaliser: a strong 64-bit mix, used as a counter-based
+// generator (the draw for pixel i is mix(key + i)). The sequence is defined
+// here, not by a library, and each pixel's draw depends only on (seed, frame,
+// pixel): the bytes are the same whatever the threads or frames rendered.
+inline std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
 inline std::uint32_t bits_of(float x) {
   std::uint32_t b;
   std::memcpy(&b, &x, sizeof b);

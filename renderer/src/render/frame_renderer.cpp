@@ -41,7 +41,8 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
       request_(request_for(sonar, outputs, caster_)),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
-      layer_writer_(outputs.layers ? make_exr_writer() : nullptr) {
+      layer_writer_(outputs.layers ? make_exr_writer() : nullptr),
+      speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
   if (outputs_.fan)
     fan_ = std::make_unique<FanMapping>(sonar_.range_bins, sonar_.beams, sonar_, outputs_.fan_height);
@@ -58,7 +59,10 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   } else {
     form_image(pattern_, b.rays, sonar_, b.intensity, maps());
   }
-  apply_noise(b.intensity, sonar_, pose.frame, b.final_image);
+  if (speckle_)
+    speckle_->apply(b.intensity, pattern_, b.rays, pose, b.final_image, b.speckle);
+  else
+    apply_noise(b.intensity, sonar_, pose.frame, b.final_image);
   b.polar.width = b.final_image.cols;
   b.polar.height = b.final_image.rows;
   b.polar.pixels.assign(b.final_image.pixels.begin(), b.final_image.pixels.end());

@@ -10,6 +10,7 @@
 #include "acquisition/ray_pattern.h"
 #include "imaging/image_formation.h"
 #include "imaging/noise.h"
+#include "imaging/speckle.h"
 #include "output/image_writer.h"
 #include "scene/scene.h"
 #include "sonar/sonar_description.h"
@@ -31,6 +32,7 @@ struct FrameBuffers {
   EdgeRefinement refinement;  // footprint scheme with edge_subdivisions > 1
   IntensityImage intensity;
   FinalImage final_image;
+  SpeckleBuffers speckle;  // noise.model = speckle only
   GrayImage polar;  // the 8-bit image handed to the writer
 };
 
@@ -75,6 +77,7 @@ class FrameRenderer {
   std::unique_ptr<GrayImageWriter> image_writer_;
   std::unique_ptr<LayerWriter> layer_writer_;  // null unless layers are written
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
+  std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
 };
 
 }  // namespace sonar

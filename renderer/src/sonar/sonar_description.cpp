@@ -53,8 +53,8 @@ constexpr std::array<EnumName<BeamPattern>, 2> kBeamPatterns{
     {{BeamPattern::Uniform, "uniform"}, {BeamPattern::Sinc, "sinc"}}};
 constexpr std::array<EnumName<TextureFilter>, 2> kTextureFilters{
     {{TextureFilter::Footprint, "footprint"}, {TextureFilter::Point, "point"}}};
-constexpr std::array<EnumName<NoiseModel>, 2> kNoiseModels{
-    {{NoiseModel::Paper, "paper"}, {NoiseModel::None, "none"}}};
+constexpr std::array<EnumName<NoiseModel>, 3> kNoiseModels{
+    {{NoiseModel::Paper, "paper"}, {NoiseModel::None, "none"}, {NoiseModel::Speckle, "speckle"}}};
 constexpr std::array<EnumName<NoiseCombine>, 2> kNoiseCombines{
     {{NoiseCombine::Add, "add"}, {NoiseCombine::Multiply, "multiply"}}};
 
@@ -150,6 +150,20 @@ class ObjectReader {
     }
   }
 
+  // An array of numbers.
+  void reals(const char* key, std::vector<double>& out) {
+    if (const json* v = take(key)) {
+      if (!v->is_array()) fail(source_, field(key), "must be an array of numbers, got " + value_text(*v));
+      out.clear();
+      for (std::size_t i = 0; i < v->size(); ++i) {
+        const json& x = (*v)[i];
+        if (!x.is_number())
+          fail(source_, field(key) + "[" + std::to_string(i) + "]", "must be a number, got " + value_text(x));
+        out.push_back(x.get<double>());
+      }
+    }
+  }
+
   template <class E, std::size_t N>
   void choice(const char* key, E& out, const std::array<EnumName<E>, N>& names) {
     if (const json* v = take(key)) {
@@ -198,6 +212,7 @@ void read_intensity(ObjectReader& r, SonarDescription& d) {
   r.choice("mode", d.intensity_mode, kIntensityModes);
   r.real("gain", d.gain);
   r.real("max", d.max_intensity);
+  r.real("gamma", d.gamma);
 }
 
 void read_noise(ObjectReader& r, NoiseParams& n) {
@@ -207,6 +222,10 @@ void read_noise(ObjectReader& r, NoiseParams& n) {
   r.real("rayleigh_offset", n.rayleigh_offset);
   r.real("rayleigh_mode", n.rayleigh_mode);
   r.choice("combine", n.combine, kNoiseCombines);
+  r.real("range_resolution_m", n.range_resolution_m);
+  r.real("beam_width_deg", n.beam_width_deg);
+  r.real("scatterer_spacing_m", n.scatterer_spacing_m);
+  r.real("receiver_noise", n.receiver_noise);
 }
 
 template <class E, std::size_t N>
@@ -264,18 +283,22 @@ json::parser_callback_t repeated_key_check(const std::string& path) {
 
 bool operator==(const NoiseParams& a, const NoiseParams& b) {
   return a.model == b.model && a.gaussian_mean == b.gaussian_mean && a.gaussian_std == b.gaussian_std &&
-         a.rayleigh_offset == b.rayleigh_offset && a.rayleigh_mode == b.rayleigh_mode && a.combine == b.combine;
+         a.rayleigh_offset == b.rayleigh_offset && a.rayleigh_mode == b.rayleigh_mode && a.combine == b.combine &&
+         a.range_resolution_m == b.range_resolution_m && a.beam_width_deg == b.beam_width_deg &&
+         a.scatterer_spacing_m == b.scatterer_spacing_m && a.receiver_noise == b.receiver_noise;
 }
 bool operator!=(const NoiseParams& a, const NoiseParams& b) { return !(a == b); }
 
 bool operator==(const SonarDescription& a, const SonarDescription& b) {
   return a.name == b.name && a.description == b.description && a.source == b.source &&
          a.azimuth_aperture_deg == b.azimuth_aperture_deg && a.elevation_aperture_deg == b.elevation_aperture_deg &&
-         a.beams == b.beams && a.rays_per_beam == b.rays_per_beam && a.azimuth_samples == b.azimuth_samples &&
+         a.beams == b.beams && a.beam_bearings_deg == b.beam_bearings_deg && a.rays_per_beam == b.rays_per_beam && a.azimuth_samples == b.azimuth_samples &&
          a.range_bins == b.range_bins && a.range_min_m == b.range_min_m && a.range_max_m == b.range_max_m &&
          a.intensity_mode == b.intensity_mode && a.gain == b.gain && a.max_intensity == b.max_intensity &&
+         a.gamma == b.gamma &&
          a.elevation_scheme == b.elevation_scheme && a.edge_subdivisions == b.edge_subdivisions &&
-         a.beam_pattern == b.beam_pattern && a.texture_filter == b.texture_filter && a.noise == b.noise &&
+         a.beam_pattern == b.beam_pattern &&
+         a.elevation_beam_width_deg == b.elevation_beam_width_deg && a.texture_filter == b.texture_filter && a.noise == b.noise &&
          a.seed == b.seed;
 }
 bool operator!=(const SonarDescription& a, const SonarDescription& b) { return !(a == b); }
@@ -299,6 +322,23 @@ void validate(const SonarDescription& d, const std::string& source) {
              std::to_string(d.azimuth_samples) + " * " + std::to_string(d.rays_per_beam) + " = " +
              std::to_string(rays) + " rays a frame, more than the limit of " + std::to_string(kMaxRaysPerFrame));
 
+  if (!d.beam_bearings_deg.empty()) {
+    const std::vector<double>& t = d.beam_bearings_deg;
+    if (t.size() != static_cast<std::size_t>(d.beams))
+      fail(source, "beam_bearings_deg",
+           "must list one bearing per beam (" + std::to_string(d.beams) + "), got " + std::to_string(t.size()));
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const std::string field = "beam_bearings_deg[" + std::to_string(i) + "]";
+      check_finite(source, field, t[i]);
+      if (!(std::abs(t[i]) <= az / 2))
+        fail(source, field, "must be within +-azimuth_aperture_deg / 2 (" + number_text(az / 2) + "), got " +
+                                number_text(t[i]));
+      if (i > 0 && !(t[i] > t[i - 1]))
+        fail(source, field, "must be greater than the bearing before it (" + number_text(t[i - 1]) + "), got " +
+                                number_text(t[i]));
+    }
+  }
+
   check_finite(source, "range_min_m", d.range_min_m);
   if (!(d.range_min_m >= 0.0)) fail(source, "range_min_m", "must be >= 0, got " + number_text(d.range_min_m));
   check_finite(source, "range_max_m", d.range_max_m);
@@ -311,9 +351,15 @@ void validate(const SonarDescription& d, const std::string& source) {
   if (!(d.gain > 0.0)) fail(source, "intensity.gain", "must be > 0, got " + number_text(d.gain));
   check_finite(source, "intensity.max", d.max_intensity);
   if (!(d.max_intensity > 0.0)) fail(source, "intensity.max", "must be > 0, got " + number_text(d.max_intensity));
+  check_finite(source, "intensity.gamma", d.gamma);
+  if (!(d.gamma >= 0.1 && d.gamma <= 1.0))
+    fail(source, "intensity.gamma", "must be >= 0.1 and <= 1, got " + number_text(d.gamma));
 
   check_enum(source, "elevation_scheme", d.elevation_scheme, kElevationSchemes);
   check_enum(source, "beam_pattern", d.beam_pattern, kBeamPatterns);
+  check_finite(source, "elevation_beam_width_deg", d.elevation_beam_width_deg);
+  if (!(d.elevation_beam_width_deg >= 0.0 && d.elevation_beam_width_deg <= 180.0))
+    fail(source, "elevation_beam_width_deg", "must be >= 0 and <= 180, got " + number_text(d.elevation_beam_width_deg));
   check_enum(source, "texture_filter", d.texture_filter, kTextureFilters);
 
   const NoiseParams& n = d.noise;
@@ -328,6 +374,14 @@ void validate(const SonarDescription& d, const std::string& source) {
     fail(source, "noise.rayleigh_mode",
          "must be >= noise.rayleigh_offset (" + number_text(n.rayleigh_offset) + "), got " +
              number_text(n.rayleigh_mode));
+  const std::pair<const char*, double> non_negative[] = {{"noise.range_resolution_m", n.range_resolution_m},
+                                                         {"noise.beam_width_deg", n.beam_width_deg},
+                                                         {"noise.scatterer_spacing_m", n.scatterer_spacing_m},
+                                                         {"noise.receiver_noise", n.receiver_noise}};
+  for (const auto& [field, value] : non_negative) {
+    check_finite(source, field, value);
+    if (!(value >= 0.0)) fail(source, field, "must be >= 0, got " + number_text(value));
+  }
 }
 
 SonarDescription parse_sonar_description(const nlohmann::json& j, const std::string& source_name) {
@@ -341,6 +395,7 @@ SonarDescription parse_sonar_description(const nlohmann::json& j, const std::str
   r.real("azimuth_aperture_deg", d.azimuth_aperture_deg);
   r.real("elevation_aperture_deg", d.elevation_aperture_deg);
   r.integer("beams", d.beams, kBeamsLimits);
+  r.reals("beam_bearings_deg", d.beam_bearings_deg);
   r.integer("rays_per_beam", d.rays_per_beam, kRaysPerBeamLimits);
   r.integer("azimuth_samples", d.azimuth_samples, kAzimuthSamplesLimits);
   r.integer("range_bins", d.range_bins, kRangeBinsLimits);
@@ -354,6 +409,7 @@ SonarDescription parse_sonar_description(const nlohmann::json& j, const std::str
   r.choice("elevation_scheme", d.elevation_scheme, kElevationSchemes);
   r.integer("edge_subdivisions", d.edge_subdivisions, kEdgeSubdivisionsLimits);
   r.choice("beam_pattern", d.beam_pattern, kBeamPatterns);
+  r.real("elevation_beam_width_deg", d.elevation_beam_width_deg);
   r.choice("texture_filter", d.texture_filter, kTextureFilters);
   if (const json* noise = r.object("noise")) {
     ObjectReader rn(*noise, "noise.", source_name);
@@ -391,16 +447,18 @@ nlohmann::json to_json(const SonarDescription& d) {
       {"azimuth_aperture_deg", d.azimuth_aperture_deg},
       {"elevation_aperture_deg", d.elevation_aperture_deg},
       {"beams", d.beams},
+      {"beam_bearings_deg", d.beam_bearings_deg},
       {"rays_per_beam", d.rays_per_beam},
       {"azimuth_samples", d.azimuth_samples},
       {"range_bins", d.range_bins},
       {"range_min_m", d.range_min_m},
       {"range_max_m", d.range_max_m},
       {"intensity",
-       {{"mode", name_of(kIntensityModes, d.intensity_mode)}, {"gain", d.gain}, {"max", d.max_intensity}}},
+       {{"mode", name_of(kIntensityModes, d.intensity_mode)}, {"gain", d.gain}, {"max", d.max_intensity}, {"gamma", d.gamma}}},
       {"elevation_scheme", name_of(kElevationSchemes, d.elevation_scheme)},
       {"edge_subdivisions", d.edge_subdivisions},
       {"beam_pattern", name_of(kBeamPatterns, d.beam_pattern)},
+      {"elevation_beam_width_deg", d.elevation_beam_width_deg},
       {"texture_filter", name_of(kTextureFilters, d.texture_filter)},
       {"noise",
        {{"model", name_of(kNoiseModels, n.model)},
@@ -408,7 +466,11 @@ nlohmann::json to_json(const SonarDescription& d) {
         {"gaussian_std", n.gaussian_std},
         {"rayleigh_offset", n.rayleigh_offset},
         {"rayleigh_mode", n.rayleigh_mode},
-        {"combine", name_of(kNoiseCombines, n.combine)}}},
+        {"combine", name_of(kNoiseCombines, n.combine)},
+        {"range_resolution_m", n.range_resolution_m},
+        {"beam_width_deg", n.beam_width_deg},
+        {"scatterer_spacing_m", n.scatterer_spacing_m},
+        {"receiver_noise", n.receiver_noise}}},
       {"seed", d.seed},
   };
 }

@@ -30,7 +30,11 @@ enum class TextureFilter {
   Point,      // a bilinear lookup at the hit alone, as the paper's ray cast does
 };
 
-enum class NoiseModel { None, Paper /* Gaussian on zero pixels, Rayleigh on object pixels */ };
+enum class NoiseModel {
+  None,
+  Paper,    // Gaussian on zero pixels, Rayleigh on object pixels (paper II.C), drawn anew every frame
+  Speckle,  // frozen, spatially correlated Rayleigh speckle on the echo plus receiver noise (imaging/speckle.h)
+};
 enum class NoiseCombine { Add /* pixel = I + offset + Rayleigh(sigma) */, Multiply /* pixel = I * (offset + Rayleigh(sigma)) / mode */ };
 
 struct NoiseParams {
@@ -40,6 +44,15 @@ struct NoiseParams {
   double rayleigh_offset = 50.0;
   double rayleigh_mode = 70.0;   // offset + sigma: the peak of the Rayleigh part
   NoiseCombine combine = NoiseCombine::Add;
+  // Speckle model only (imaging/speckle.h). Full widths at half maximum of
+  // the point-spread function's intensity: along range (metres; 0 = one
+  // range bin) and in azimuth (degrees; 0 = the beam spacing). The
+  // scatterers' lattice spacing in the world (metres; 0 = one range bin).
+  // The receiver noise's mean power, on the intensity scale (>= 0).
+  double range_resolution_m = 0.0;
+  double beam_width_deg = 0.0;
+  double scatterer_spacing_m = 0.0;
+  double receiver_noise = 0.0;
 };
 
 struct SonarDescription {
@@ -49,6 +62,12 @@ struct SonarDescription {
   double azimuth_aperture_deg = 29.0; // full width across all beams, (0, 360)
   double elevation_aperture_deg = 14.0; // full elevation width, (0, 180)
   int beams = 96;                     // Nb, 1..65536
+  // The beams' bearings as sonars list them, port to starboard (column 0
+  // first), degrees from the boresight, positive to starboard: beam b's
+  // azimuth is theta_b = -bearing_b. Strictly increasing, within
+  // +-azimuth_aperture_deg / 2, one per beam; empty = equally spaced beams
+  // (theta_b = A/2 - (b + 1/2) A/Nb).
+  std::vector<double> beam_bearings_deg;
   int rays_per_beam = 700;            // Nr, 1..1048576 (elevation samples per beam)
   int azimuth_samples = 1;            // azimuth supersampling per beam, 1..1024
                                       // (beams * azimuth_samples * rays_per_beam <= 2^28 rays a frame)
@@ -58,12 +77,20 @@ struct SonarDescription {
   IntensityMode intensity_mode = IntensityMode::Paper;
   double gain = 1.0;                  // multiplies the intensity (both modes), > 0, finite
   double max_intensity = 255.0;       // clamp, > 0, finite  (JSON: intensity.max)
+  // The 8-bit encoding: byte = 255 (value / max)^gamma, 0.1..1; 1 = linear
+  // (JSON: intensity.gamma). Sonars encode echo power with gamma 0.5, the amplitude.
+  double gamma = 1.0;
   ElevationScheme elevation_scheme = ElevationScheme::Paper;
   // Footprint scheme only: each elevation interval across a depth jump (an
   // occluding edge, a shadow, a hit next to a miss) is re-cast with this many
   // sub-intervals, dividing the error at edges by it; 1 = no refinement. 1..1024.
   int edge_subdivisions = 1;
   BeamPattern beam_pattern = BeamPattern::Uniform;
+  // Sinc pattern: the elevation beam's full width at half power (degrees,
+  // 0..180): S = 1/2 at +-width / 2. 0 = the elevation aperture (the -3 dB
+  // points at its edges). A sonar whose beam is narrower than the fan the
+  // rays cover sees the seabed brightest where the beam's axis meets it.
+  double elevation_beam_width_deg = 0.0;
   TextureFilter texture_filter = TextureFilter::Footprint;
   NoiseParams noise;
   std::uint64_t seed = 1;             // any unsigned 64-bit integer

@@ -145,6 +145,22 @@ TEST(RayPattern, SincPatternIsHalfPowerAtTheApertureEdges) {
   EXPECT_NEAR(p.weight[12], 0.5, 1e-6);
 }
 
+TEST(RayPattern, SincPatternFollowsTheElevationBeamWidth) {
+  // A beam half as wide as the aperture: half power at +-E/4, and at the
+  // aperture's edges sinc^2(2 x 0.44295) = 0.0161.
+  SonarDescription d = small_sonar();
+  d.elevation_scheme = ElevationScheme::Footprint;
+  d.beam_pattern = BeamPattern::Sinc;
+  d.elevation_beam_width_deg = d.elevation_aperture_deg / 2;
+  d.rays_per_beam = 5;  // rays at +E/2, +E/4, 0, -E/4, -E/2
+  const RayPattern p = make_ray_pattern(d);
+  const int cols = p.columns();
+  const double x = 3.14159265358979323846 * 2 * 0.442946470689452;
+  EXPECT_NEAR(p.weight[0] / p.weight[2 * cols], std::pow(std::sin(x) / x, 2), 1e-6);
+  EXPECT_NEAR(p.weight[1 * cols] / p.weight[2 * cols], 0.5, 1e-6);  // paper mode: the weight is S
+  EXPECT_NEAR(p.weight[3 * cols], p.weight[1 * cols], 1e-9);
+}
+
 TEST(RayPattern, ExtremeFans) {
   SonarDescription one;
   one.beams = 1;

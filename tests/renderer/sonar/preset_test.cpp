@@ -44,7 +44,7 @@ class Presets : public ::testing::Test {
 };
 
 const std::vector<std::string> kPresetIds = {"aris3000", "blueview_p900_130", "didson300", "didson300_paper", "gemini720i",
-                                             "oculus_m750d"};
+                                             "oculus_m1200d_2mhz", "oculus_m750d"};
 
 TEST_F(Presets, CompiledInDirectoryIsTheRepositoryFolder) {
   EXPECT_EQ(std::filesystem::canonical(preset_directory()),

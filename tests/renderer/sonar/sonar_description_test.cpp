@@ -157,7 +157,22 @@ INSTANTIATE_TEST_SUITE_P(
                  "must be one of paper, stratified, footprint, got \"random\""},
         BadField{R"({"beam_pattern": 1})", "beam_pattern", "must be one of uniform, sinc, got 1"},
         BadField{R"({"noise": []})", "noise", "must be an object"},
-        BadField{R"({"noise": {"model": "gaussian"}})", "noise.model", "must be one of paper, none"},
+        BadField{R"({"noise": {"model": "gaussian"}})", "noise.model", "must be one of paper, none, speckle"},
+        BadField{R"({"beams": 3, "beam_bearings_deg": [-1, 0]})", "beam_bearings_deg",
+                 "must list one bearing per beam (3), got 2"},
+        BadField{R"({"beams": 3, "beam_bearings_deg": [-1, 1, 1]})", "beam_bearings_deg[2]",
+                 "must be greater than the bearing before it (1), got 1"},
+        BadField{R"({"beams": 2, "beam_bearings_deg": [-15, 14.6]})", "beam_bearings_deg[0]",
+                 "must be within +-azimuth_aperture_deg / 2 (14.5), got -15"},
+        BadField{R"({"beams": 2, "beam_bearings_deg": [-1, "2"]})", "beam_bearings_deg[1]", "must be a number"},
+        BadField{R"({"beam_bearings_deg": 3})", "beam_bearings_deg", "must be an array of numbers, got 3"},
+        BadField{R"({"elevation_beam_width_deg": -2})", "elevation_beam_width_deg", "must be >= 0 and <= 180, got -2"},
+        BadField{R"({"intensity": {"gamma": 0}})", "intensity.gamma", "must be >= 0.1 and <= 1, got 0"},
+        BadField{R"({"intensity": {"gamma": 2.2}})", "intensity.gamma", "must be >= 0.1 and <= 1, got 2.2"},
+        BadField{R"({"noise": {"range_resolution_m": -0.01}})", "noise.range_resolution_m", "must be >= 0, got -0.01"},
+        BadField{R"({"noise": {"beam_width_deg": "1"}})", "noise.beam_width_deg", "must be a number"},
+        BadField{R"({"noise": {"scatterer_spacing_m": -1}})", "noise.scatterer_spacing_m", "must be >= 0, got -1"},
+        BadField{R"({"noise": {"receiver_noise": -3}})", "noise.receiver_noise", "must be >= 0, got -3"},
         BadField{R"({"noise": {"combine": "sum"}})", "noise.combine", "must be one of add, multiply"},
         BadField{R"({"noise": {"gaussian_mean": "35"}})", "noise.gaussian_mean", "must be a number"},
         BadField{R"({"noise": {"gaussian_std": -1}})", "noise.gaussian_std", "must be >= 0, got -1"},
@@ -199,6 +214,7 @@ SonarDescription unusual_description() {
   d.azimuth_aperture_deg = 1.0 / 3.0;
   d.elevation_aperture_deg = 179.99999999999997;
   d.beams = 7;
+  d.beam_bearings_deg = {-1.0 / 7.0, -0.1, 0.0, 1e-9, 0.1, 0.15, 0.16};
   d.rays_per_beam = 3;
   d.azimuth_samples = 5;
   d.range_bins = 11;
@@ -209,6 +225,7 @@ SonarDescription unusual_description() {
   d.max_intensity = 65535.5;
   d.elevation_scheme = ElevationScheme::Stratified;
   d.beam_pattern = BeamPattern::Sinc;
+  d.elevation_beam_width_deg = 7.25;
   d.texture_filter = TextureFilter::Point;
   d.noise.model = NoiseModel::None;
   d.noise.gaussian_mean = -2.0 / 7.0;
@@ -216,6 +233,11 @@ SonarDescription unusual_description() {
   d.noise.rayleigh_offset = 5e-324;
   d.noise.rayleigh_mode = 5e-324;
   d.noise.combine = NoiseCombine::Multiply;
+  d.noise.range_resolution_m = 1.0 / 7.0;
+  d.noise.beam_width_deg = 0.1;
+  d.noise.scatterer_spacing_m = 3e-3;
+  d.noise.receiver_noise = 2.0 / 3.0;
+  d.gamma = 0.55;
   d.seed = 0xfedcba9876543210ull;
   return d;
 }
@@ -230,15 +252,18 @@ TEST(SonarDescription, ToJsonRoundTripIsExact) {
 
 TEST(SonarDescription, ToJsonWritesEveryField) {
   const json j = to_json(SonarDescription{});
-  for (const char* key : {"name", "description", "source", "azimuth_aperture_deg", "elevation_aperture_deg", "beams",
+  for (const char* key : {"name", "description", "source", "azimuth_aperture_deg", "elevation_aperture_deg", "beams", "beam_bearings_deg",
                           "rays_per_beam", "azimuth_samples", "range_bins", "range_min_m", "range_max_m", "intensity",
-                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "texture_filter", "noise", "seed"})
+                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "elevation_beam_width_deg", "texture_filter", "noise", "seed"})
     EXPECT_TRUE(j.contains(key)) << key;
-  EXPECT_EQ(j.size(), 18u);
+  EXPECT_EQ(j.size(), 20u);
+  EXPECT_EQ(j["beam_bearings_deg"], json::array());
   EXPECT_EQ(j["texture_filter"], "footprint");
-  EXPECT_EQ(j["intensity"], (json{{"mode", "paper"}, {"gain", 1.0}, {"max", 255.0}}));
+  EXPECT_EQ(j["intensity"], (json{{"mode", "paper"}, {"gain", 1.0}, {"max", 255.0}, {"gamma", 1.0}}));
   EXPECT_EQ(j["noise"], (json{{"model", "paper"}, {"gaussian_mean", 35.0}, {"gaussian_std", 8.0},
-                              {"rayleigh_offset", 50.0}, {"rayleigh_mode", 70.0}, {"combine", "add"}}));
+                              {"rayleigh_offset", 50.0}, {"rayleigh_mode", 70.0}, {"combine", "add"},
+                              {"range_resolution_m", 0.0}, {"beam_width_deg", 0.0}, {"scatterer_spacing_m", 0.0},
+                              {"receiver_noise", 0.0}}));
 }
 
 TEST(SonarDescription, EqualityComparesEveryField) {
@@ -258,6 +283,21 @@ TEST(SonarDescription, EqualityComparesEveryField) {
   d = base;
   d.texture_filter = d.texture_filter == TextureFilter::Point ? TextureFilter::Footprint : TextureFilter::Point;
   EXPECT_NE(d, base);
+  d = base;
+  d.beam_bearings_deg.back() = 0.165;
+  EXPECT_NE(d, base);
+  d = base;
+  d.elevation_beam_width_deg = 0.0;
+  EXPECT_NE(d, base);
+  d = base;
+  d.gamma = 1.0;
+  EXPECT_NE(d, base);
+  for (double NoiseParams::*field : {&NoiseParams::range_resolution_m, &NoiseParams::beam_width_deg,
+                                      &NoiseParams::scatterer_spacing_m, &NoiseParams::receiver_noise}) {
+    d = base;
+    d.noise.*field += 1.0;
+    EXPECT_NE(d, base);
+  }
 }
 
 TEST(SonarDescription, ValidateChecksDescriptionsBuiltInCode) {

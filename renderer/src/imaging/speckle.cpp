@@ -1,0 +1,218 @@
+#include "imaging/speckle.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "imaging/noise_math.h"
+
+namespace sonar {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A unit circular complex Gaussian (E|z|^2 = 1) from 48 bits of a hash: the
+// power -ln(a) is Exp(1) (a in (0, 1), 24 bits), the phase 2 pi b.
+std::complex<float> unit_gaussian(std::uint64_t h) {
+  constexpr float kScale = 1.0f / 16777216.0f;  // 2^-24
+  const float a = (static_cast<float>(static_cast<std::int32_t>(h >> 40)) + 0.5f) * kScale;
+  const float b = (static_cast<float>(static_cast<std::int32_t>((h >> 8) & 0xFFFFFFu)) + 0.5f) * kScale;
+  const float r = std::sqrt(-noise_math::log_positive(a));
+  // sin(2 pi b) = cos(2 pi (b - 1/4)), the argument kept in [0, 1].
+  return {r * noise_math::cos_two_pi(b), r * noise_math::cos_two_pi(b >= 0.25f ? b - 0.25f : b + 0.75f)};
+}
+
+// Salts keeping the scatterers' and the receiver noise's draws apart from
+// each other and from the paper's noise.
+constexpr std::uint64_t kScattererSalt = 0x5CA77E12E25EEDull;
+constexpr std::uint64_t kReceiverSalt = 0x12ECE17E12A015Eull;
+constexpr std::uint64_t kUnanchoredSalt = 0x0A4C402EDF1E1Dull;
+
+// Gaussian taps h(k) = exp(-x_k^2 / (2 s^2)) scaled to unit energy (sum h^2 = 1).
+std::vector<float> unit_energy(std::vector<double> taps) {
+  double energy = 0.0;
+  for (double t : taps) energy += t * t;
+  std::vector<float> out(taps.size());
+  for (std::size_t k = 0; k < taps.size(); ++k) out[k] = static_cast<float>(taps[k] / std::sqrt(energy));
+  return out;
+}
+
+// The standard deviation s of a Gaussian amplitude kernel whose intensity
+// exp(-x^2 / s^2) has the full width at half maximum w: w = 2 s sqrt(ln 2).
+double amplitude_sigma(double fwhm) { return fwhm / (2.0 * std::sqrt(std::log(2.0))); }
+
+// body -> world: the unit quaternion's rotation q v q*.
+Imath::V3d rotate(const Imath::Quatd& q, const Imath::V3d& v) {
+  const Imath::V3d u = q.v;
+  return u * (2.0 * (u ^ v)) + v * (q.r * q.r - (u ^ u)) + (u % v) * (2.0 * q.r);
+}
+
+}  // namespace
+
+std::complex<float> scatterer_field(std::uint64_t seed, const Imath::V3d& world, double spacing_m) {
+  const double x = world.x / spacing_m, y = world.y / spacing_m, z = world.z / spacing_m;
+  const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+  const double t[3] = {x - fx, y - fy, z - fz};
+  const std::int64_t node[3] = {static_cast<std::int64_t>(fx), static_cast<std::int64_t>(fy),
+                                static_cast<std::int64_t>(fz)};
+  const std::uint64_t key = noise_math::mix(seed ^ kScattererSalt);
+  std::complex<double> sum = 0.0;
+  double energy = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    double w = 1.0;
+    std::uint64_t h = key;
+    for (int axis = 0; axis < 3; ++axis) {
+      const int up = (c >> axis) & 1;
+      w *= up ? t[axis] : 1.0 - t[axis];
+      h = noise_math::mix(h ^ static_cast<std::uint64_t>(node[axis] + up));
+    }
+    const std::complex<float> g = unit_gaussian(h);
+    sum += w * std::complex<double>(g.real(), g.imag());
+    energy += w * w;
+  }
+  return std::complex<float>(sum / std::sqrt(energy));
+}
+
+SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
+  const NoiseParams& n = d.noise;
+  const double bin = (d.range_max_m - d.range_min_m) / d.range_bins;
+  spacing_ = n.scatterer_spacing_m > 0.0 ? n.scatterer_spacing_m : bin;
+
+  const double sr = amplitude_sigma(n.range_resolution_m > 0.0 ? n.range_resolution_m : bin);
+  const int kr = static_cast<int>(std::ceil(3.0 * sr / bin));
+  std::vector<double> taps;
+  for (int k = -kr; k <= kr; ++k) taps.push_back(std::exp(-(k * bin) * (k * bin) / (2 * sr * sr)));
+  range_kernel_ = unit_energy(taps);
+
+  const int nb = d.beams;
+  std::vector<double> theta(static_cast<std::size_t>(nb));
+  double finest = kPi;
+  for (int b = 0; b < nb; ++b) {
+    theta[static_cast<std::size_t>(b)] = beam_azimuth_rad(d, b);
+    if (b > 0) finest = std::min(finest, std::abs(theta[b] - theta[b - 1]));
+  }
+  const double sb = amplitude_sigma(n.beam_width_deg > 0.0 ? n.beam_width_deg * kPi / 180.0
+                                                           : d.azimuth_aperture_deg * kPi / 180.0 / nb);
+  beam_radius_ = nb > 1 ? std::min(nb - 1, static_cast<int>(std::ceil(3.0 * sb / finest))) : 0;
+  beam_kernels_.resize(static_cast<std::size_t>(nb));
+  for (int b = 0; b < nb; ++b) {
+    taps.assign(static_cast<std::size_t>(2 * beam_radius_ + 1), 0.0);
+    for (int k = -beam_radius_; k <= beam_radius_; ++k) {
+      if (b + k < 0 || b + k >= nb) continue;  // beyond the fan: the taps left share the energy
+      const double x = theta[static_cast<std::size_t>(b + k)] - theta[static_cast<std::size_t>(b)];
+      taps[static_cast<std::size_t>(k + beam_radius_)] = std::exp(-x * x / (2 * sb * sb));
+    }
+    beam_kernels_[static_cast<std::size_t>(b)] = unit_energy(taps);
+  }
+}
+
+void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
+                                const Pose& pose, SpeckleBuffers& buf) const {
+  const int M = d_.range_bins, nb = d_.beams, cols = pattern.columns();
+  const double r_min = d_.range_min_m, bin = (d_.range_max_m - d_.range_min_m) / M;
+  buf.anchor.resize(intensity.values.size());
+  buf.anchored.assign(intensity.values.size(), 0);
+  const RangeBinner binner(d_);
+  const auto set = [&](int m, int b, const Imath::V3d& x) {
+    const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
+    if (!buf.anchored[i]) {
+      buf.anchor[i] = x;
+      buf.anchored[i] = 1;
+    }
+  };
+  for (int b = 0; b < nb; ++b) {
+    const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
+    // Pairs of adjacent rays on one surface (ranges within a quarter of
+    // each other): the bins whose centre range they span, on their chord.
+    bool previous = false;
+    double rp = 0.0;
+    Imath::V3d xp(0.0, 0.0, 0.0);
+    for (int k = 0; k < pattern.rows; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+      if (!rays.hit[i]) {
+        previous = false;
+        continue;
+      }
+      const double r = rays.range[i];
+      const Imath::V3d x = pose.position + rotate(pose.orientation, Imath::V3d(pattern.directions[i]) * r);
+      if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
+        const double lo = std::min(r, rp), hi = std::max(r, rp);
+        const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
+        const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
+        for (int m = first; m <= last; ++m) set(m, b, xp + (x - xp) * ((r_min + (m - 0.5) * bin - rp) / (r - rp)));
+      }
+      previous = true;
+      rp = r;
+      xp = x;
+    }
+    // A bin no pair spans, with a ray of its own: the point of the ray at the bin's centre range.
+    for (int k = 0; k < pattern.rows; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+      const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
+      if (m > 0)
+        set(m, b, pose.position + rotate(pose.orientation,
+                                         Imath::V3d(pattern.directions[i]) * (r_min + (m - 0.5) * bin)));
+    }
+  }
+}
+
+void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
+  const int rows = intensity.rows, cols = intensity.cols;
+  const std::size_t n = intensity.values.size();
+  buf.field.resize(n);
+  buf.blurred.resize(n);
+  const std::uint64_t unanchored = noise_math::mix(d_.seed ^ kUnanchoredSalt);
+  const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
+  const std::uint64_t key = noise_math::mix(noise_math::mix(d_.seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
+  for (std::size_t i = 0; i < n; ++i) {
+    const float v = intensity.values[i];
+    std::complex<float> echo = 0.0f;
+    if (v > 0.0f && std::isfinite(v)) {
+      // An echo no ray's geometry places (a splat no pair of rays spans):
+      // speckle frozen in the sonar's frame instead of the world's.
+      const std::complex<float> g = buf.anchored[i] ? scatterer_field(d_.seed, buf.anchor[i], spacing_)
+                                                    : unit_gaussian(noise_math::mix(unanchored + i));
+      echo = std::sqrt(v) * g;
+    } else if (v > 0.0f) {
+      echo = std::sqrt(static_cast<float>(d_.max_intensity));  // +inf saturates
+    }
+    // Receiver noise enters before the beamformer and the range filter: the
+    // point-spread function shapes it as it shapes the echo.
+    if (noise_amplitude > 0.0f) echo += noise_amplitude * unit_gaussian(noise_math::mix(key + i));
+    buf.field[i] = echo;
+  }
+  // Along range (rows), then across beams (columns).
+  const int kr = static_cast<int>(range_kernel_.size() / 2);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      std::complex<float> s = 0.0f;
+      for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k)
+        s += range_kernel_[static_cast<std::size_t>(k + kr)] * buf.field[static_cast<std::size_t>(r + k) * cols + c];
+      buf.blurred[static_cast<std::size_t>(r) * cols + c] = s;
+    }
+  const int kb = beam_radius_;
+  for (int r = 0; r < rows; ++r) {
+    const std::complex<float>* in = buf.blurred.data() + static_cast<std::size_t>(r) * cols;
+    for (int c = 0; c < cols; ++c) {
+      const std::vector<float>& h = beam_kernels_[static_cast<std::size_t>(c)];
+      std::complex<float> s = 0.0f;
+      for (int k = std::max(-kb, -c); k <= std::min(kb, cols - 1 - c); ++k) s += h[static_cast<std::size_t>(k + kb)] * in[c + k];
+      buf.field[static_cast<std::size_t>(r) * cols + c] = s;
+    }
+  }
+}
+
+void SpeckleModel::apply(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
+                         const Pose& pose, FinalImage& out, SpeckleBuffers& buf) const {
+  find_anchors(intensity, pattern, rays, pose, buf);
+  echo_field(intensity, pose.frame, buf);
+  out.rows = intensity.rows;
+  out.cols = intensity.cols;
+  const std::size_t n = intensity.values.size();
+  out.values.resize(n);
+  const float top = static_cast<float>(d_.max_intensity);
+  for (std::size_t i = 0; i < n; ++i) out.values[i] = std::min(std::norm(buf.field[i]), top);
+  encode_pixels(d_, out);
+}
+
+}  // namespace sonar

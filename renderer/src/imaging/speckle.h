@@ -1,0 +1,96 @@
+#pragma once
+// Frozen speckle (noise.model = "speckle"): a physically based alternative to
+// the paper's noise (II.C), which redraws every pixel independently at every
+// frame.
+//
+// A resolution cell's echo is the coherent sum of many scatterers on the
+// surface it covers: its complex amplitude is circular Gaussian, its
+// amplitude Rayleigh (std/mean = sqrt(4/pi - 1) = 0.523), and it stays the
+// same while the sonar and the surface keep still. Here:
+//  1. each echo pixel (range bin, beam) is tied to the world point of the
+//     surface its bin cuts in the beam's centre column: between two adjacent
+//     rays that hit, the point on the chord of their hits at the bin's centre
+//     range (a ray's own hit for a bin no pair spans);
+//  2. the scatterers' complex reflection there is a frozen circular Gaussian
+//     field of the world position: unit complex Gaussians hashed from (seed,
+//     lattice node) on a cubic lattice of `noise.scatterer_spacing_m`,
+//     interpolated trilinearly and renormalised to unit variance (so the
+//     value is exactly circular Gaussian anywhere; two points two lattice
+//     steps apart along an axis are independent);
+//  3. the sonar sees it through its point-spread function: the field times
+//     the square root of the pixel's intensity is convolved with Gaussian
+//     kernels along range and across beams whose intensity has the full
+//     widths at half maximum `noise.range_resolution_m` and
+//     `noise.beam_width_deg` (offsets from the beams' own azimuths, so
+//     unequally spaced beams are handled), each scaled to unit energy (the
+//     mean power stays the pixel's intensity). For white input of constant
+//     intensity, the complex correlation at lag d is exp(-d^2 / (4 s^2)) with
+//     s = FWHM / (2 sqrt(ln 2)), the power's the square of it;
+//  4. receiver noise, a circular Gaussian of mean power `noise.receiver_noise`
+//     drawn anew each frame (from seed, frame and pixel), is added to the
+//     complex amplitude before the point-spread function (the beamformer and
+//     the range filter shape it as they shape the echo); the value is the
+//     power |U|^2, clamped at intensity.max and encoded with intensity.gamma
+//     (0.5: the bytes are amplitudes, as sonars write them).
+// A sonar at rest gives the same speckle at every frame (they differ by the
+// receiver noise alone); moving by a fraction of a cell slides the pixels'
+// world points across the lattice and the speckle decorrelates, as real
+// speckle does. Every draw is a hash: the bytes are the same whatever the
+// thread count or frame range.
+#include <complex>
+#include <cstdint>
+#include <vector>
+
+#include <Imath/ImathVec.h>
+
+#include "acquisition/ray_layers.h"
+#include "acquisition/ray_pattern.h"
+#include "imaging/image_formation.h"
+#include "imaging/noise.h"
+#include "sonar/sonar_description.h"
+#include "trajectory/pose.h"
+
+namespace sonar {
+
+// Per-thread working memory of the speckle model, reused from frame to frame
+// (empty unless the model is used).
+struct SpeckleBuffers {
+  std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at
+  std::vector<std::uint8_t> anchored;    // per pixel: 1 when `anchor` is set
+  std::vector<std::complex<float>> field, blurred;
+};
+
+// The frozen scatterer field at a world point: a unit circular complex
+// Gaussian (E|g|^2 = 1), a function of (seed, position) alone.
+std::complex<float> scatterer_field(std::uint64_t seed, const Imath::V3d& world, double spacing_m);
+
+class SpeckleModel {
+ public:
+  explicit SpeckleModel(const SonarDescription& d);
+
+  // The final image of a frame from its intensity, its rays (the pattern
+  // they were cast with, and the pose they were cast from).
+  void apply(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays, const Pose& pose,
+             FinalImage& out, SpeckleBuffers& buffers) const;
+
+  // The complex amplitude (echo and receiver noise, through the
+  // point-spread function) of a frame whose pixels' world points are given
+  // (anchored[i] = 0: no echo point), into buffers.field.
+  void echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers) const;
+
+  double spacing_m() const { return spacing_; }
+  const std::vector<float>& range_kernel() const { return range_kernel_; }
+  const std::vector<float>& beam_kernel(int beam) const { return beam_kernels_[static_cast<std::size_t>(beam)]; }
+
+ private:
+  void find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
+                    const Pose& pose, SpeckleBuffers& buffers) const;
+
+  SonarDescription d_;
+  double spacing_;                              // scatterer lattice, metres
+  std::vector<float> range_kernel_;             // taps -K..K along range, unit energy
+  std::vector<std::vector<float>> beam_kernels_;  // per beam: taps -K..K across beams, unit energy
+  int beam_radius_ = 0;
+};
+
+}  // namespace sonar
