@@ -87,7 +87,8 @@ void encode_pixels(const SonarDescription& d, FinalImage& out) {
   const double per_max = 1.0 / d.max_intensity;
   for (std::size_t k = 0; k < out.values.size(); ++k) {
     const double v = std::min(std::max(static_cast<double>(out.values[k]) * per_max, 0.0), 1.0);
-    out.pixels[k] = static_cast<std::uint8_t>(255.0 * (d.gamma == 1.0 ? v : std::pow(v, d.gamma)) + 0.5);
+    const double encoded = d.gamma == 1.0 ? v : d.gamma == 0.5 ? std::sqrt(v) : std::pow(v, d.gamma);
+    out.pixels[k] = static_cast<std::uint8_t>(255.0 * encoded + 0.5);
   }
 }
 

@@ -11,16 +11,37 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A unit circular complex Gaussian (E|z|^2 = 1) from 48 bits of a hash: the
-// power -ln(a) is Exp(1) (a in (0, 1), 24 bits), the phase 2 pi b.
-std::complex<float> unit_gaussian(std::uint64_t h) {
-  constexpr float kScale = 1.0f / 16777216.0f;  // 2^-24
-  const float a = (static_cast<float>(static_cast<std::int32_t>(h >> 40)) + 0.5f) * kScale;
-  const float b = (static_cast<float>(static_cast<std::int32_t>((h >> 8) & 0xFFFFFFu)) + 0.5f) * kScale;
-  const float r = std::sqrt(-noise_math::log_positive(a));
-  // sin(2 pi b) = cos(2 pi (b - 1/4)), the argument kept in [0, 1].
-  return {r * noise_math::cos_two_pi(b), r * noise_math::cos_two_pi(b >= 0.25f ? b - 0.25f : b + 0.75f)};
-}
+// Unit circular complex Gaussians (E|z|^2 = 1) drawn by a hash's top 12
+// bits from a fixed table, a hash and a lookup being several times cheaper
+// than a logarithm and two cosines per draw. The table: 1024 powers at the
+// quantiles -ln((k + 1/2) / 1024) of Exp(1) with hashed phases, each also
+// turned by 90, 180 and 270 degrees (so the real and imaginary parts have
+// equal variance and no correlation exactly), scaled to mean power 1. Its
+// values come from the branch-free IEEE functions of noise_math: the same
+// bits on every machine.
+struct GaussianTable {
+  static constexpr int kBase = 1024, kSize = 4 * kBase;
+  std::complex<float> z[kSize];
+  GaussianTable() {
+    double total = 0.0;
+    for (int k = 0; k < kBase; ++k) total += -noise_math::log_positive((k + 0.5f) / kBase);
+    const float scale = static_cast<float>(std::sqrt(kBase / total));
+    for (int k = 0; k < kBase; ++k) {
+      const float r = scale * std::sqrt(-noise_math::log_positive((k + 0.5f) / kBase));
+      const float phase = (static_cast<float>(noise_math::mix(0x7AB1Eull + k) >> 40) + 0.5f) / 16777216.0f;
+      const std::complex<float> base(r * noise_math::cos_two_pi(phase),
+                                     r * noise_math::cos_two_pi(phase >= 0.25f ? phase - 0.25f : phase + 0.75f));
+      for (int turn = 0; turn < 4; ++turn) {
+        const std::complex<float> rot[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+        z[turn * kBase + k] = base * rot[turn];
+      }
+    }
+  }
+};
+
+const GaussianTable kGaussians;
+
+inline std::complex<float> unit_gaussian(std::uint64_t h) { return kGaussians.z[h >> 52]; }  // 12 bits
 
 // Salts keeping the scatterers' and the receiver noise's draws apart from
 // each other and from the paper's noise.
@@ -50,27 +71,14 @@ Imath::V3d rotate(const Imath::Quatd& q, const Imath::V3d& v) {
 }  // namespace
 
 std::complex<float> scatterer_field(std::uint64_t seed, const Imath::V3d& world, double spacing_m) {
-  const double x = world.x / spacing_m, y = world.y / spacing_m, z = world.z / spacing_m;
-  const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-  const double t[3] = {x - fx, y - fy, z - fz};
-  const std::int64_t node[3] = {static_cast<std::int64_t>(fx), static_cast<std::int64_t>(fy),
-                                static_cast<std::int64_t>(fz)};
-  const std::uint64_t key = noise_math::mix(seed ^ kScattererSalt);
-  std::complex<double> sum = 0.0;
-  double energy = 0.0;
-  for (int c = 0; c < 8; ++c) {
-    double w = 1.0;
-    std::uint64_t h = key;
-    for (int axis = 0; axis < 3; ++axis) {
-      const int up = (c >> axis) & 1;
-      w *= up ? t[axis] : 1.0 - t[axis];
-      h = noise_math::mix(h ^ static_cast<std::uint64_t>(node[axis] + up));
-    }
-    const std::complex<float> g = unit_gaussian(h);
-    sum += w * std::complex<double>(g.real(), g.imag());
-    energy += w * w;
-  }
-  return std::complex<float>(sum / std::sqrt(energy));
+  // The cell's node: its coordinates as a wrapping linear combination (odd
+  // multipliers), finalised by the mix.
+  constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
+  const auto node = [spacing_m](double v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / spacing_m)));
+  };
+  return unit_gaussian(noise_math::mix(noise_math::mix(seed ^ kScattererSalt) + node(world.x) * kX +
+                                       node(world.y) * kY + node(world.z) * kZ));
 }
 
 SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
@@ -183,13 +191,15 @@ void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t fram
   }
   // Along range (rows), then across beams (columns).
   const int kr = static_cast<int>(range_kernel_.size() / 2);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      std::complex<float> s = 0.0f;
-      for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k)
-        s += range_kernel_[static_cast<std::size_t>(k + kr)] * buf.field[static_cast<std::size_t>(r + k) * cols + c];
-      buf.blurred[static_cast<std::size_t>(r) * cols + c] = s;
+  for (int r = 0; r < rows; ++r) {  // whole rows at a time: contiguous, vectorised
+    std::complex<float>* out = buf.blurred.data() + static_cast<std::size_t>(r) * cols;
+    std::fill(out, out + cols, std::complex<float>(0.0f));
+    for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k) {
+      const float h = range_kernel_[static_cast<std::size_t>(k + kr)];
+      const std::complex<float>* in = buf.field.data() + static_cast<std::size_t>(r + k) * cols;
+      for (int c = 0; c < cols; ++c) out[c] += h * in[c];
     }
+  }
   const int kb = beam_radius_;
   for (int r = 0; r < rows; ++r) {
     const std::complex<float>* in = buf.blurred.data() + static_cast<std::size_t>(r) * cols;

@@ -11,12 +11,12 @@
 //     surface its bin cuts in the beam's centre column: between two adjacent
 //     rays that hit, the point on the chord of their hits at the bin's centre
 //     range (a ray's own hit for a bin no pair spans);
-//  2. the scatterers' complex reflection there is a frozen circular Gaussian
-//     field of the world position: unit complex Gaussians hashed from (seed,
-//     lattice node) on a cubic lattice of `noise.scatterer_spacing_m`,
-//     interpolated trilinearly and renormalised to unit variance (so the
-//     value is exactly circular Gaussian anywhere; two points two lattice
-//     steps apart along an axis are independent);
+//  2. the scatterers' complex reflection there is frozen: the world is cut
+//     into cubic cells of `noise.scatterer_spacing_m`, each holding one unit
+//     circular complex Gaussian (from a fixed table of 4096, picked by a hash
+//     of seed and cell); points in different cells are independent, and as
+//     the sonar moves the pixels' points cross into new cells one by one, so
+//     the image decorrelates in proportion to the motion;
 //  3. the sonar sees it through its point-spread function: the field times
 //     the square root of the pixel's intensity is convolved with Gaussian
 //     kernels along range and across beams whose intensity has the full

@@ -220,15 +220,22 @@ TEST(Speckle, FrozenAtRestDecorrelatingWithMotion) {
   for (float v : intensity)
     if (v > 0) mean += v, count += 1;
   const double noise = 0.05 * mean / count;
-  double e1 = 0, e2 = 0, e12 = 0;
+  // Over the pixels of at least half the mean intensity (nu <= 0.1), where
+  // the pooled estimate is steady.
+  const auto bright = [&](std::vector<float> v) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!(intensity[i] >= 0.5 * mean / count)) v[i] = 0.0f;
+    return v;
+  };
+  double e1 = 0, e2 = 0, e12 = 0, used = 0;
   for (float v : intensity)
-    if (v > 0) {
+    if (v >= 0.5 * mean / count) {
       const double nu = noise / v;
-      e1 += 1 + nu, e2 += 2 * (1 + nu) * (1 + nu), e12 += 2 + 2 * nu + nu * nu;
+      e1 += 1 + nu, e2 += 2 * (1 + nu) * (1 + nu), e12 += 2 + 2 * nu + nu * nu, used += 1;
     }
-  e1 /= count, e2 /= count, e12 /= count;
+  e1 /= used, e2 /= used, e12 /= used;
   run.d.noise.receiver_noise = noise;
-  const double at_rest = correlation(run.frame(at(0, 1)), run.frame(at(0, 2)));
+  const double at_rest = correlation(bright(run.frame(at(0, 1))), bright(run.frame(at(0, 2))));
   EXPECT_NEAR(at_rest, (e12 - e1 * e1) / (e2 - e1 * e1), 0.03);
   EXPECT_LT(at_rest, 0.99);
   run.d.noise.receiver_noise = 0.0;
