@@ -70,7 +70,7 @@ void BM_RegisterInMemory(benchmark::State& state) {
   std::size_t pairs = 0;
   StageTimes stages;
   for (auto _ : state) {
-    const Registrar registrar(d.sonar, {}, static_range_profile(pointers(d), d.sonar.range_bins, d.sonar.beams));
+    const Registrar registrar(d.sonar, {}, static_range_profile(pointers(d), d.sonar.range_bins, d.sonar.beams, {}, empty_pixel_level(d.sonar)));
     pairs += register_pairs(registrar, d.polar, d.frames, 1, {}, &stages).size();
   }
   state.counters["pairs_per_s"] = benchmark::Counter(static_cast<double>(pairs), benchmark::Counter::kIsRate);
@@ -105,7 +105,7 @@ void BM_RunFromFiles(benchmark::State& state) {
 void BM_Stage(benchmark::State& state, bool pair) {
   const Data& d = data();
   cv::setNumThreads(1);
-  const Registrar registrar(d.sonar, {}, static_range_profile(pointers(d), d.sonar.range_bins, d.sonar.beams));
+  const Registrar registrar(d.sonar, {}, static_range_profile(pointers(d), d.sonar.range_bins, d.sonar.beams, {}, empty_pixel_level(d.sonar)));
   RegistrationWorkspace ws;
   StageTimes stages;
   PreparedFrame a, b;

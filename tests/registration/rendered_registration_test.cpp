@@ -102,7 +102,7 @@ TEST(RenderedRegistration, FlatTexturedSeabedMovedByAKnownStep) {
     ASSERT_EQ(a.polar.pixels.size(), static_cast<std::size_t>(sonar.range_bins) * sonar.beams);
     const Registrar reg(sonar, {},
                         static_range_profile({a.polar.pixels.data(), b.polar.pixels.data()}, sonar.range_bins,
-                                             sonar.beams));
+                                             sonar.beams, {}, empty_pixel_level(sonar)));
     RegistrationWorkspace ws;
     PreparedFrame fa, fb;
     reg.prepare(a.polar.pixels.data(), fa, ws);

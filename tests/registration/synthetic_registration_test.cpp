@@ -3,8 +3,11 @@
 // renderer's PolarGrid), from poses whose relative motion is given.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <vector>
 
 #include "synthetic_frames.h"
 
@@ -33,7 +36,7 @@ Registered register_motion(const PlanarMotion& motion, test::Noise noise, std::u
   const test::SmoothTexture tex = texture(seed);
   const auto a = test::synthetic_frame(d, tex, {}, noise, 2 * seed + 1, band);
   const auto b = test::synthetic_frame(d, tex, motion, noise, 2 * seed + 2, band);
-  const Registrar reg(d, options, static_range_profile({a.data(), b.data()}, d.range_bins, d.beams, options));
+  const Registrar reg(d, options, static_range_profile({a.data(), b.data()}, d.range_bins, d.beams, options, empty_pixel_level(d)));
   RegistrationWorkspace ws;
   PreparedFrame fa, fb;
   reg.prepare(a.data(), fa, ws);
@@ -141,6 +144,59 @@ TEST(SyntheticRegistration, StaticBandAndFanEdgesDoNotPullTheEstimateToZero) {
     const Registered n = register_motion(m, test::Noise::Paper, seed, naive, seabed_band);
     EXPECT_LT(std::abs(n.e.motion.x), 0.5 * std::abs(m.x)) << "the naive estimate was not pulled to zero";
   }
+}
+
+// The static profile's band on frames like the paper's Fig. 5 datasets
+// (README polar layout, row 0 the farthest): a seabed from the far end of
+// the window to row 479, fading with range from 176 at its near edge to 87
+// at the far one, with a texture of std `contrast` (std::normal, clipped
+// to 0..255), and the water column below it (Gaussian(35, 8), the paper's
+// noise on empty pixels). The band must run from row 0 (open: the image
+// ends there) to the seabed's start, eroded by 6 bins and blurred by 3
+// (a normal CDF centred at row 479 - 6 = 473, std 3 rows): weight over 0.99
+// up to row 464 (3 stds in), under 0.01 from row 485 (4 stds out, a row of
+// slack for where the mean level crosses the threshold).
+std::vector<std::vector<std::uint8_t>> fading_seabed_frames(double contrast, bool water) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const int rows = 512, cols = 96, start = water ? 479 : rows - 1;
+  std::vector<std::vector<std::uint8_t>> frames(20, std::vector<std::uint8_t>(static_cast<std::size_t>(rows) * cols));
+  for (auto& f : frames)
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) {
+        const double level = 87.0 + (176.0 - 87.0) * r / start;
+        const double v = r <= start ? level + contrast * unit(rng) : 35.0 + 8.0 * unit(rng);
+        f[static_cast<std::size_t>(r) * cols + c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+      }
+  return frames;
+}
+
+TEST(StaticProfile, AFadingSeabedBandRunsToTheImagesEdge) {
+  const SonarDescription d = didson();
+  ASSERT_NEAR(empty_pixel_level(d), 35.0, 0.5);  // Gaussian(35, 8) rounded: its mean
+  // A smooth seabed (std 20) and a photograph's contrast (std 60): a
+  // threshold midway between the rows' 10th and 90th percentiles cut the
+  // first at about row 240; a band required to stand out by twice the
+  // pixels' contrast between those percentiles missed the second.
+  for (double contrast : {20.0, 60.0}) {
+    SCOPED_TRACE(::testing::Message() << "texture std " << contrast);
+    const auto frames = fading_seabed_frames(contrast, true);
+    std::vector<const std::uint8_t*> ptrs;
+    for (const auto& f : frames) ptrs.push_back(f.data());
+    const StaticProfile p = static_range_profile(ptrs, 512, 96, {}, empty_pixel_level(d));
+    ASSERT_EQ(p.weight.size(), 512u * 96u);
+    for (int c : {0, 47, 95}) {
+      for (int r : {0, 100, 240, 400, 464}) EXPECT_GT(p.weight[static_cast<std::size_t>(r) * 96 + c], 0.99) << r;
+      for (int r : {485, 495, 511}) EXPECT_LT(p.weight[static_cast<std::size_t>(r) * 96 + c], 0.01) << r;
+    }
+  }
+  // No water column in the window: the seabed fills the image, no band end
+  // to taper (its far rows are not water, whatever their level).
+  const auto frames = fading_seabed_frames(20.0, false);
+  std::vector<const std::uint8_t*> ptrs;
+  for (const auto& f : frames) ptrs.push_back(f.data());
+  const StaticProfile p = static_range_profile(ptrs, 512, 96, {}, empty_pixel_level(d));
+  for (float w : p.weight) ASSERT_EQ(w, 1.0f);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "imaging/noise.h"
+
 namespace sonar::registration {
 
 namespace {
@@ -140,8 +142,23 @@ PlanarMotion inverse(const PlanarMotion& m) {
   return {-(c * m.x + s * m.y), -(-s * m.x + c * m.y), -m.yaw};
 }
 
+double empty_pixel_level(const SonarDescription& sonar) {
+  if (sonar.noise.model == NoiseModel::Speckle) return -1.0;
+  // The renderer's own noise on empty pixels (frame 0; 2^14 draws put the
+  // mean within 0.1 of a grey level).
+  IntensityImage empty;
+  empty.rows = 1;
+  empty.cols = 1 << 14;
+  empty.values.assign(static_cast<std::size_t>(empty.cols), 0.0f);
+  FinalImage out;
+  apply_noise(empty, sonar, 0, out);
+  double sum = 0.0;
+  for (const std::uint8_t v : out.pixels) sum += v;
+  return sum / static_cast<double>(out.pixels.size());
+}
+
 StaticProfile static_range_profile(const std::vector<const std::uint8_t*>& frames, int rows, int cols,
-                                   const RegistrationOptions& options) {
+                                   const RegistrationOptions& options, double empty_level) {
   StaticProfile p;
   if (frames.empty() || rows < 1 || cols < 1) return p;
   const std::size_t pixels = static_cast<std::size_t>(rows) * cols;
@@ -172,24 +189,16 @@ StaticProfile static_range_profile(const std::vector<const std::uint8_t*>& frame
     return *at;
   };
   const auto median = [&](const std::vector<float>& v) { return percentile(v, 0.5); };
-  // A band: the rows' mean levels split into two groups (echoes from the
-  // seabed, noise from the water column) further apart than twice the
-  // typical spread within a row.
-  const float low = percentile(p.mean, 0.1), high = percentile(p.mean, 0.9);
+  // A band: the rows' mean levels, the darkest (the water column) and the
+  // bright (98th percentile: a few rows of objects do not count), further
+  // apart than twice the typical spread within a row; the band's rows are
+  // those past a quarter of the way from the darkest to the bright.
+  const float low = *std::min_element(p.mean.begin(), p.mean.end()), high = percentile(p.mean, 0.98);
   if (!(high - low > 2 * median(contrast))) return p;
-
-  // The rows of the band, then where it starts and ends along each beam (a
-  // tilted sonar sees a flat bottom's band curve: its ends lie farther out
-  // at the fan's sides), from the frames' mean level smoothed along range.
+  if (empty_level >= 0.0 && !(low - empty_level < 0.25 * (high - empty_level))) return p;  // no water column
+  const float threshold = low + 0.25f * (high - low);
   std::vector<char> in_band(static_cast<std::size_t>(rows));
-  std::vector<float> inside, outside;
-  for (int r = 0; r < rows; ++r) {
-    in_band[r] = p.mean[r] >= 0.5f * (low + high);
-    (in_band[r] ? inside : outside).push_back(p.mean[r]);
-  }
-  if (inside.empty() || outside.empty()) return p;
-  const float threshold = 0.5f * (median(inside) + median(outside));
-  const bool brighter = median(inside) > median(outside);
+  for (int r = 0; r < rows; ++r) in_band[r] = p.mean[r] >= threshold;
   cv::GaussianBlur(level, level, cv::Size(0, 0), 0.5, 2.0, cv::BORDER_REPLICATE);
   int first = -1, last = -1;  // the rows' band: the longest run of band rows
   for (int r = 0, start = -1; r <= rows; ++r) {
@@ -203,7 +212,7 @@ StaticProfile static_range_profile(const std::vector<const std::uint8_t*>& frame
   const int reach = 30;  // bins a beam's end may lie from the rows'
   std::vector<float> starts(static_cast<std::size_t>(cols)), ends(static_cast<std::size_t>(cols));
   for (int c = 0; c < cols; ++c) {
-    const auto banded = [&](int r) { return (level.at<float>(r, c) >= threshold) == brighter; };
+    const auto banded = [&](int r) { return level.at<float>(r, c) >= threshold; };
     int a = first, b = last;  // [a, b): grown or shrunk to where this beam crosses the threshold
     while (a > std::max(0, first - reach) && banded(a - 1)) --a;
     while (a < std::min(last - 1, first + reach) && !banded(a)) ++a;

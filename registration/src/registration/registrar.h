@@ -139,18 +139,32 @@ struct RegistrationWorkspace {
 // What of a sequence's frames does not move with the scene:
 struct StaticProfile {
   std::vector<float> mean;    // per range bin: the mean over the beams and the frames
-  // Per polar pixel (range_bins x beams): where the seabed's band is. Its
-  // rows are those whose mean level is nearer the sequence's high than its
-  // low (10th and 90th percentiles of the rows); along each beam the band
-  // runs as far as the frames' mean level stays past midway between the
-  // band's and the rest's (a tilted sonar sees a flat bottom's band curve);
-  // 1 inside, eroded and smoothed along range. 1 everywhere when high and
-  // low are less than twice the rows' typical contrast (standard deviation
-  // over beams and frames) apart: no band to speak of.
+  // Per polar pixel (range_bins x beams): where the seabed's band is, 1
+  // inside, eroded and smoothed along range. The band: the rows whose mean
+  // level stands more than a quarter of the way from the darkest row's (the
+  // water column's) to the bright rows' (98th percentile); along each beam
+  // the band runs as far as the frames' mean level stays past that (a
+  // tilted sonar sees a flat bottom's band curve). A seabed band fades with
+  // range (a third as bright at its far end as at its near one, on the
+  // paper's Fig. 5 scene), so a threshold midway between the rows' 10th and
+  // 90th percentiles, or a band that must cover few rows, would end it
+  // inside the seabed. 1 everywhere (no band to taper) when the darkest and
+  // the bright rows are less than twice the rows' typical contrast
+  // (standard deviation over beams and frames) apart, or when, with the
+  // level of an empty pixel known (`empty_level`, the 8-bit mean of a pixel
+  // without echo under the sonar's noise: empty_pixel_level), the darkest
+  // row is no water column (not within a quarter of the way from the empty
+  // level to the bright rows): the seabed then fills the image.
   std::vector<float> weight;
 };
 StaticProfile static_range_profile(const std::vector<const std::uint8_t*>& frames, int rows, int cols,
-                                   const RegistrationOptions& options = {});
+                                   const RegistrationOptions& options = {}, double empty_level = -1.0);
+
+// The mean 8-bit value of a pixel without echo under the sonar's noise
+// (the paper's: its Gaussian, clamped and encoded as the renderer does), or
+// -1 when the noise model does not say (the speckle model's receiver noise
+// depends on the frame).
+double empty_pixel_level(const SonarDescription& sonar);
 
 class Registrar {
  public:

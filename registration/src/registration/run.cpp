@@ -137,7 +137,8 @@ RunReport run_registration(const Dataset& dataset, const RunSettings& settings, 
     std::vector<const std::uint8_t*> all;
     for (const auto& p : polar) all.push_back(p.data());
     const Registrar registrar(dataset.sonar, settings.options,
-                              static_range_profile(all, dataset.sonar.range_bins, dataset.sonar.beams, settings.options));
+                              static_range_profile(all, dataset.sonar.range_bins, dataset.sonar.beams, settings.options,
+                                                   empty_pixel_level(dataset.sonar)));
     pairs = register_with(registrar, polar, dataset.frames, settings.step, bar, &report.stages);
 
     report.pairs = pairs.size();
