@@ -47,6 +47,10 @@ int component_size(int component_type) {
   }
 }
 
+// An accessor with no bufferView reads as zeros: nothing in the file bounds
+// its count, so this does (16 Mi elements, 192 MiB of VEC3 floats).
+constexpr std::size_t kMaxElementsWithoutBufferView = std::size_t(1) << 24;
+
 // `count` elements of `element_size` bytes, `stride` apart, starting
 // `offset` bytes into a bufferView: all of them inside it.
 struct Strided {
@@ -154,11 +158,20 @@ void read_elements(const Context& ctx, int index, const Accessor& a, int compone
                    std::vector<float>& out) {
   const std::string where = element("accessors", index);
   const std::size_t element_size = static_cast<std::size_t>(component_size(a.componentType)) * components;
-  out.assign(a.count * components, 0.0f);
+  // Every size is checked before anything is allocated: the dense part must
+  // lie in its bufferView, and an accessor without one (zeros, maybe with
+  // sparse substitutions) is held to kMaxElementsWithoutBufferView.
+  Strided dense;
   if (a.bufferView >= 0) {
-    const Strided dense = locate(ctx, a.bufferView, a.byteOffset, a.count, element_size, true, where);
-    convert(dense, a.componentType, components, normalized, nullptr, out.data());
+    dense = locate(ctx, a.bufferView, a.byteOffset, a.count, element_size, true, where);
+  } else if (a.count > kMaxElementsWithoutBufferView) {
+    ctx.fail(where, "count " + std::to_string(a.count) + " without a bufferView is more than the limit of " +
+                        std::to_string(kMaxElementsWithoutBufferView) + " elements");
   }
+  if (a.count > std::numeric_limits<std::size_t>::max() / sizeof(float) / static_cast<std::size_t>(components))
+    ctx.fail(where, "count " + std::to_string(a.count) + " is too large");
+  out.assign(a.count * static_cast<std::size_t>(components), 0.0f);
+  if (dense.data) convert(dense, a.componentType, components, normalized, nullptr, out.data());
   if (!a.sparse.isSparse) return;
   const std::string sparse = where + ".sparse";
   if (a.sparse.count <= 0 || static_cast<std::size_t>(a.sparse.count) > a.count)
@@ -172,9 +185,11 @@ void read_elements(const Context& ctx, int index, const Accessor& a, int compone
                              n, static_cast<std::size_t>(component_size(a.sparse.indices.componentType)), false,
                              sparse + ".indices");
   const std::vector<std::uint32_t> rows = widen(idx, a.sparse.indices.componentType);
+  // Checked against the storage the substitutions are written into.
+  const std::size_t stored_rows = out.size() / static_cast<std::size_t>(components);
   for (std::uint32_t r : rows)
-    if (r >= a.count)
-      ctx.fail(sparse + ".indices", "index " + std::to_string(r) + " >= count " + std::to_string(a.count));
+    if (r >= stored_rows)
+      ctx.fail(sparse + ".indices", "index " + std::to_string(r) + " >= count " + std::to_string(stored_rows));
   const Strided values = locate(ctx, a.sparse.values.bufferView, static_cast<std::size_t>(a.sparse.values.byteOffset),
                                 n, element_size, false, sparse + ".values");
   convert(values, a.componentType, components, normalized, rows.data(), out.data());

@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/input_file.h"
+#include "common/json_depth.h"
 #include "gltf/gltf_context.h"
 #include "gltf/gltf_data_uris.h"
 
@@ -22,6 +24,8 @@ namespace sonar::gltf {
 namespace {
 
 std::vector<unsigned char> read_whole_file(const std::string& path) {
+  const std::string irregular = irregular_file_reason(path);
+  if (!irregular.empty()) throw InputError(path, "", irregular + ", not a scene file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path, "", std::string("cannot open the scene file: ") + std::strerror(errno));
   const std::streamoff size = in.tellg();
@@ -143,6 +147,10 @@ bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const 
     out->assign(1, 0);
     return true;
   }
+  if (const std::string irregular = irregular_file_reason(path); !irregular.empty()) {
+    *err = path + " " + irregular;
+    return false;
+  }
   return tinygltf::ReadWholeFile(out, err, path, nullptr);
 }
 
@@ -194,6 +202,8 @@ void diagnose(const std::string& path, const std::string& json_text, std::int64_
       name += " (data URI)";
     } else {
       name += " (" + uri + ")";
+      const std::string irregular = irregular_file_reason((base / percent_decoded(uri)).string());
+      if (!irregular.empty()) throw InputError(path, name, "the buffer file " + irregular);
       actual = size_on_disk(base / percent_decoded(uri));
       if (actual < 0) throw InputError(path, name, "cannot open the buffer file");
     }
@@ -252,6 +262,8 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
                             // matters depends on whether a material uses them, decided later.
     if (has_glb_magic(bytes)) {
       const GlbChunks chunks = check_glb_layout(path, bytes);
+      check_json_depth(std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length),
+                       path, "GLB chunk 0, ");
       image_files = external_image_files(
           std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length), base_dir);
       if (!parser.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), size, base_dir)) {
@@ -263,6 +275,7 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
       if (std::filesystem::path(path).extension() == ".glb")
         throw InputError(path, "GLB header", "no 'glTF' magic: not a binary glTF file");
       const char* text = reinterpret_cast<const char*>(bytes.data());
+      check_json_depth(std::string_view(text, bytes.size()), path);
       EmbeddedData embedded;
       std::string rewritten;
       if (std::string_view(text, bytes.size()).find("data:") != std::string_view::npos)

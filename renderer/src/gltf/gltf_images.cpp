@@ -13,6 +13,7 @@
 
 #include <stb_image.h>
 
+#include "common/input_file.h"
 #include "gltf/gltf_accessors.h"
 #include "gltf/gltf_file.h"
 #include "scene/texture.h"
@@ -36,6 +37,9 @@ const std::array<float, 256>& srgb_table() {
   }();
   return table;
 }
+
+// Texels of one image (2^28: 1 GiB of float texels a channel).
+constexpr std::uint64_t kMaxTexels = std::uint64_t(1) << 28;
 
 struct StbFree {
   void operator()(void* p) const { stbi_image_free(p); }
@@ -74,6 +78,8 @@ Texture decode_image(const Context& ctx, int index, TextureRole role) {
     size = view.size;
   } else if (!img.uri.empty()) {
     const std::filesystem::path p = uri_file(ctx.path, img.uri);
+    if (const std::string irregular = irregular_file_reason(p.string()); !irregular.empty())
+      ctx.fail(tex.name, "the image file " + p.string() + " " + irregular);
     std::ifstream in(p, std::ios::binary);
     std::error_code ec;
     if (!in || std::filesystem::is_directory(p, ec))
@@ -92,6 +98,11 @@ Texture decode_image(const Context& ctx, int index, TextureRole role) {
   // conversion would give luminance, not red). Normal maps: 3 channels.
   const int wanted = role == TextureRole::Normal ? 3 : 0;
   int w = 0, h = 0, source_channels = 0;
+  // The size the header declares, checked before stb allocates it.
+  if (stbi_info_from_memory(bytes, len, &w, &h, &source_channels) &&
+      static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) > kMaxTexels)
+    ctx.fail(tex.name, "the image is " + std::to_string(w) + " x " + std::to_string(h) +
+                           " pixels, more than the limit of " + std::to_string(kMaxTexels));
   const bool wide = stbi_is_16_bit_from_memory(bytes, len) != 0;
   std::unique_ptr<void, StbFree> pixels(
       wide ? static_cast<void*>(stbi_load_16_from_memory(bytes, len, &w, &h, &source_channels, wanted))

@@ -16,6 +16,7 @@
 
 #include "common/error.h"
 #include "common/input_file.h"
+#include "common/json_depth.h"
 
 #ifndef SONAR_PRESET_DIR
 #define SONAR_PRESET_DIR "renderer/presets"
@@ -37,6 +38,9 @@ constexpr IntLimits kAzimuthSamplesLimits{1, 1024};
 constexpr IntLimits kEdgeSubdivisionsLimits{1, 1024};
 constexpr IntLimits kRangeBinsLimits{1, 1048576};
 constexpr std::int64_t kMaxRaysPerFrame = std::int64_t(1) << 28;
+// The image (range_bins x beams) bounds the per-frame images: sums (double),
+// intensity and final values (float), pixels: ~17 bytes a pixel.
+constexpr std::int64_t kMaxPixelsPerFrame = std::int64_t(1) << 28;
 
 template <class E>
 struct EnumName {
@@ -100,6 +104,19 @@ void check_int(const std::string& source, const std::string& field, std::int64_t
 
 void check_finite(const std::string& source, const std::string& field, double v) {
   if (!std::isfinite(v)) fail(source, field, "must be finite, got " + number_text(v));
+}
+
+// Ranges are cast, and intensities noised and clamped, in float
+// (acquisition/, imaging/noise.cpp): a value that is finite in double can be
+// infinite or zero there, and the arithmetic on it NaN.
+constexpr double kFloatMax = std::numeric_limits<float>::max();
+// The Rayleigh radius and the Gaussian's |r cos| reach 5.9 (2^-24 uniforms).
+constexpr double kLargestDraw = 6.0;
+
+void check_float(const std::string& source, const std::string& field, double v) {
+  check_finite(source, field, v);
+  if (!(std::fabs(v) <= kFloatMax))
+    fail(source, field, "must be within the float range (+-3.4e38) it is computed in, got " + number_text(v));
 }
 
 // Reads the fields of one JSON object and remembers which keys it consumed, so
@@ -299,18 +316,40 @@ void validate(const SonarDescription& d, const std::string& source) {
              std::to_string(d.azimuth_samples) + " * " + std::to_string(d.rays_per_beam) + " = " +
              std::to_string(rays) + " rays a frame, more than the limit of " + std::to_string(kMaxRaysPerFrame));
 
-  check_finite(source, "range_min_m", d.range_min_m);
+  const std::int64_t pixels = std::int64_t(d.beams) * d.range_bins;
+  if (pixels > kMaxPixelsPerFrame)
+    fail(source, "range_bins",
+         "beams * range_bins = " + std::to_string(d.beams) + " * " + std::to_string(d.range_bins) + " = " +
+             std::to_string(pixels) + " pixels a frame, more than the limit of " + std::to_string(kMaxPixelsPerFrame));
+
+  check_float(source, "range_min_m", d.range_min_m);
   if (!(d.range_min_m >= 0.0)) fail(source, "range_min_m", "must be >= 0, got " + number_text(d.range_min_m));
-  check_finite(source, "range_max_m", d.range_max_m);
+  check_float(source, "range_max_m", d.range_max_m);
   if (!(d.range_max_m > d.range_min_m))
     fail(source, "range_max_m",
          "must be > range_min_m (" + number_text(d.range_min_m) + "), got " + number_text(d.range_max_m));
+  // Ranges are float: a bin narrower than a float step at range_max_m could
+  // not be told from its neighbours.
+  const double bin = (d.range_max_m - d.range_min_m) / d.range_bins;
+  const double float_step = d.range_max_m * std::numeric_limits<float>::epsilon();
+  if (!(bin >= float_step))
+    fail(source, "range_bins",
+         std::to_string(d.range_bins) + " bins over " + number_text(d.range_min_m) + "-" + number_text(d.range_max_m) +
+             " m are " + number_text(bin) + " m wide, finer than float precision there (" + number_text(float_step) +
+             " m)");
 
   check_enum(source, "intensity.mode", d.intensity_mode, kIntensityModes);
-  check_finite(source, "intensity.gain", d.gain);
+  check_float(source, "intensity.gain", d.gain);
   if (!(d.gain > 0.0)) fail(source, "intensity.gain", "must be > 0, got " + number_text(d.gain));
-  check_finite(source, "intensity.max", d.max_intensity);
+  // An echo of reflectivity 1 stays finite, and is not rounded to 0 (an empty pixel), in float.
+  if (!(d.gain * 255.0 <= kFloatMax))
+    fail(source, "intensity.gain", "must be at most 1.3e36 (gain * 255 within float), got " + number_text(d.gain));
+  if (!(d.gain * 255.0 >= std::numeric_limits<float>::min()))
+    fail(source, "intensity.gain", "must be at least 4.7e-41 (gain * 255 a normal float), got " + number_text(d.gain));
+  check_float(source, "intensity.max", d.max_intensity);
   if (!(d.max_intensity > 0.0)) fail(source, "intensity.max", "must be > 0, got " + number_text(d.max_intensity));
+  if (!(255.0 / d.max_intensity <= kFloatMax))  // the scale to 8 bits, 255 / max, is a float
+    fail(source, "intensity.max", "must be at least 7.5e-37 (255 / max within float), got " + number_text(d.max_intensity));
 
   check_enum(source, "elevation_scheme", d.elevation_scheme, kElevationSchemes);
   check_enum(source, "beam_pattern", d.beam_pattern, kBeamPatterns);
@@ -319,14 +358,21 @@ void validate(const SonarDescription& d, const std::string& source) {
   const NoiseParams& n = d.noise;
   check_enum(source, "noise.model", n.model, kNoiseModels);
   check_enum(source, "noise.combine", n.combine, kNoiseCombines);
-  check_finite(source, "noise.gaussian_mean", n.gaussian_mean);
-  check_finite(source, "noise.gaussian_std", n.gaussian_std);
+  check_float(source, "noise.gaussian_mean", n.gaussian_mean);
+  check_float(source, "noise.gaussian_std", n.gaussian_std);
   if (!(n.gaussian_std >= 0.0)) fail(source, "noise.gaussian_std", "must be >= 0, got " + number_text(n.gaussian_std));
-  check_finite(source, "noise.rayleigh_offset", n.rayleigh_offset);
-  check_finite(source, "noise.rayleigh_mode", n.rayleigh_mode);
+  if (!(std::fabs(n.gaussian_mean) + kLargestDraw * n.gaussian_std <= kFloatMax))
+    fail(source, "noise.gaussian_std",
+         "|noise.gaussian_mean| + 6 std must be within float (3.4e38), got std " + number_text(n.gaussian_std));
+  check_float(source, "noise.rayleigh_offset", n.rayleigh_offset);
+  check_float(source, "noise.rayleigh_mode", n.rayleigh_mode);
   if (!(n.rayleigh_mode >= n.rayleigh_offset))
     fail(source, "noise.rayleigh_mode",
          "must be >= noise.rayleigh_offset (" + number_text(n.rayleigh_offset) + "), got " +
+             number_text(n.rayleigh_mode));
+  if (!(std::fabs(n.rayleigh_offset) + kLargestDraw * (n.rayleigh_mode - n.rayleigh_offset) <= kFloatMax))
+    fail(source, "noise.rayleigh_mode",
+         "|noise.rayleigh_offset| + 6 (mode - offset) must be within float (3.4e38), got mode " +
              number_text(n.rayleigh_mode));
 }
 
@@ -368,6 +414,7 @@ SonarDescription parse_sonar_description(const nlohmann::json& j, const std::str
 
 SonarDescription load_sonar_description_file(const std::string& path) {
   const std::string text = read_input_file(path, "sonar description file");
+  check_json_depth(text, path);
   json j;
   try {
     j = json::parse(text, repeated_key_check(path));

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -171,7 +173,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"name": 3})", "name", "must be a string, got 3"},
         BadField{R"({"description": ["a"]})", "description", "must be a string"},
         BadField{R"({"source": false})", "source", "must be a string"},
-        BadField{R"({"beam": 96})", "beam", "unknown field"}));
+        BadField{R"({"beam": 96})", "beam", "unknown field"},
+        // Each accepted before, and NaN or infinite in the float arithmetic of the images.
+        BadField{R"({"beams": 65536, "rays_per_beam": 1, "range_bins": 1048576})", "range_bins",
+                 "68719476736 pixels a frame, more than the limit of 268435456"},
+        BadField{R"({"range_max_m": 1e300})", "range_max_m", "float range"},
+        BadField{R"({"range_min_m": 999.99, "range_max_m": 1000, "range_bins": 1048576, "beams": 64})", "range_bins",
+                 "finer than float precision"},
+        BadField{R"({"intensity": {"max": 1e-300}})", "intensity.max", "at least 7.5e-37"},
+        BadField{R"({"intensity": {"gain": 1e-300}})", "intensity.gain", "at least 4.7e-41"},
+        BadField{R"({"intensity": {"max": 1e-37}})", "intensity.max", "255 / max within float"},
+        BadField{R"({"intensity": {"max": 1e300}})", "intensity.max", "float range"},
+        BadField{R"({"intensity": {"gain": 1e300, "max": 1e300}})", "intensity.gain", "float range"},
+        BadField{R"({"intensity": {"gain": 1e37}})", "intensity.gain", "gain * 255 within float"},
+        BadField{R"({"noise": {"gaussian_mean": -1e300, "gaussian_std": 1e300}})", "noise.gaussian_mean",
+                 "float range"},
+        BadField{R"({"noise": {"gaussian_mean": -3e38, "gaussian_std": 1e37}})", "noise.gaussian_std", "+ 6 std"},
+        BadField{R"({"noise": {"rayleigh_offset": -1e38, "rayleigh_mode": 1e38}})", "noise.rayleigh_mode",
+                 "6 (mode - offset)"}));
 
 TEST(SonarDescription, UnknownFieldListsTheKnownOnes) {
   const InputError e = error_of([] { parse_sonar_description(json{{"rays_per_bem", 7}}, "s.json"); });
@@ -205,7 +224,7 @@ SonarDescription unusual_description() {
   d.range_min_m = 0.1;
   d.range_max_m = 0.30000000000000004;
   d.intensity_mode = IntensityMode::Normalized;
-  d.gain = 1e-300;
+  d.gain = 1e-30;  // the smallest the float arithmetic of the images allows is 4.7e-41
   d.max_intensity = 65535.5;
   d.elevation_scheme = ElevationScheme::Stratified;
   d.beam_pattern = BeamPattern::Sinc;
@@ -349,6 +368,32 @@ TEST(SonarDescriptionFile, BadFieldNamesTheFile) {
   const auto path = write_temp("neg.json", R"({"noise": {"gaussian_std": -1}})");
   const InputError e = error_of([&] { load_sonar_description_file(path.string()); });
   EXPECT_EQ(std::string(e.what()), path.string() + ": field noise.gaussian_std: must be >= 0, got -1");
+}
+
+
+// 200 000 '[' overflowed the stack (in json::dump, echoing the value).
+TEST(SonarDescriptionFile, DeeplyNestedJsonIsRefusedBeforeParsing) {
+  const std::string text = "{\"beams\": " + std::string(200000, '[');
+  const auto path = write_temp("nested.json", text);
+  const InputError e = error_of([&] { load_sonar_description_file(path.string()); });
+  EXPECT_EQ(e.file(), path.string());
+  EXPECT_EQ(e.location(), "line 1, column 266") << e.what();  // level 257: the 256th '[', after {"beams": 
+  EXPECT_NE(e.message().find("nested deeper than 256 levels"), std::string::npos) << e.what();
+}
+
+TEST(SonarDescriptionFile, BracketsInStringsDoNotCount) {
+  const auto path = write_temp("brackets.json", "{\"name\": \"" + std::string(1000, '[') + "\"}");
+  EXPECT_EQ(load_sonar_description_file(path.string()).name, std::string(1000, '['));
+}
+
+// A FIFO with no writer blocked the open forever.
+TEST(SonarDescriptionFile, FifoIsNotAFile) {
+  const auto path = test::process_temp_dir() / "sonar_fifo.json";
+  std::filesystem::remove(path);
+  ASSERT_EQ(::mkfifo(path.c_str(), 0600), 0);
+  const InputError e = error_of([&] { load_sonar_description_file(path.string()); });
+  EXPECT_EQ(e.file(), path.string());
+  EXPECT_NE(e.message().find("not a regular file"), std::string::npos) << e.what();
 }
 
 }  // namespace
