@@ -13,8 +13,11 @@ option(SONAR_BUILD_BENCHMARKS "Build the Google Benchmark target" ON)
 option(SONAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(SONAR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow (a NaN or out-of-range float cast to an integer) is
+  # not part of GCC's "undefined" group.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 # Nothing here reads errno after a math call or traps on floating-point
 # exceptions. Without these flags every sqrt carries a branch into libm for

@@ -11,8 +11,9 @@ ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
 if [ "${SONAR_SKIP_SANITIZERS:-0}" != 1 ]; then
   # The stages whose code runs per ray, per pixel or per input byte: the
   # extreme cases, the glTF corruption tests, the pose CSV reader (libcsv),
-  # the image formation schemes.
-  stages=(scene gltf trajectory acquisition imaging render)
+  # the sonar description's validation, the image formation schemes, the
+  # writers.
+  stages=(scene gltf sonar trajectory acquisition imaging output render)
   cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1" -DSONAR_SANITIZE=ON \
         -DSONAR_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build build-sanitize -j"$(nproc)" --target sonar-render $(printf 'test_%s ' "${stages[@]}")

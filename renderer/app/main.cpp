@@ -3,7 +3,10 @@
 // render core sees only the plain Scene, Trajectory and SonarDescription.
 #include <CLI/CLI.hpp>
 
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
+#include <new>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -22,6 +25,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr int kMaxFanHeight = 65536;
+
+// Out of memory while reading an input is an error naming it.
+template <class F>
+auto reading(const std::string& file, F&& read) {
+  try {
+    return read();
+  } catch (const std::bad_alloc&) {
+    throw sonar::InputError(file, "", "out of memory while reading it");
+  }
+}
+
+// --seed: the whole text an unsigned 64-bit integer (CLI11 saturated
+// values out of range silently).
+std::uint64_t parse_seed(const std::string& text) {
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    throw sonar::InputError("", "--seed " + text, "must be an integer from 0 to 18446744073709551615");
+  return v;
+}
+
 // --input DIR holds what the Blender add-on exports.
 std::string scene_in(const fs::path& dir) {
   for (const char* name : {"scene.gltf", "scene.glb"})
@@ -36,7 +61,7 @@ int run(int argc, char** argv) {
   int threads = 0;
   bool no_noise = false, exr = false, fan = false, overwrite = false, quiet = false, list = false;
   int fan_height = 0;
-  std::uint64_t seed = 0;
+  std::string seed_text;
   app.add_option("--scene", scene, "glTF scene (.gltf or .glb), Z-up world after glTF's Y-up conversion");
   app.add_option("--poses", poses, "pose CSV: frame,time_s,x,y,z,qw,qx,qy,qz (body -> world)");
   app.add_option("--sonar", sonar_spec, "preset id (see --list-presets) or sonar description JSON file");
@@ -44,13 +69,13 @@ int run(int argc, char** argv) {
                  "folder exported by the Blender add-on: scene.gltf|glb, poses.csv, sonar.json (each can be overridden)");
   app.add_option("--out", out_dir, "output folder");
   app.add_option("--frames", frames, "frame numbers A:B (half-open; A: or :B)");
-  app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::Range(0, 65536));
   app.add_flag("--no-noise", no_noise, "no noise: the final image is the clamped intensity");
-  auto* seed_opt = app.add_option("--seed", seed, "random seed (overrides the sonar description's)");
+  auto* seed_opt = app.add_option("--seed", seed_text, "random seed, 0 to 2^64 - 1 (overrides the sonar description's)");
   app.add_flag("--exr", exr, "write a multi-layer EXR per frame (ray layers and float images)");
   app.add_flag("--fan", fan, "write a Cartesian fan PNG per frame");
-  app.add_option("--fan-height", fan_height, "fan image height in pixels (default: range bins)")
-      ->check(CLI::PositiveNumber);
+  app.add_option("--fan-height", fan_height, "fan image height in pixels, 1 to 65536 (default: range bins)")
+      ->check(CLI::Range(1, kMaxFanHeight));
   std::string png_compression = "huffman";
   app.add_option("--png-compression", png_compression,
                  "huffman (default: files ~26 % smaller) or none (stored: PNGs 3-4x faster to write)")
@@ -67,8 +92,10 @@ int run(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
+  } catch (const CLI::ParseError& e) {  // one line, exit 1, like every other error
+    throw sonar::InputError("", "", std::string(e.what()) + " (see --help)");
   }
 
   if (list) {
@@ -103,11 +130,11 @@ int run(int argc, char** argv) {
     if (value.empty())
       throw sonar::InputError("", "", std::string(flag) + " is required (or --input for the first three)");
 
-  sonar::SonarDescription sonar = sonar::resolve_sonar(sonar_spec);
-  if (*seed_opt) sonar.seed = seed;
+  sonar::SonarDescription sonar = reading(sonar_spec, [&] { return sonar::resolve_sonar(sonar_spec); });
+  if (*seed_opt) sonar.seed = parse_seed(seed_text);
   if (no_noise) sonar.noise.model = sonar::NoiseModel::None;
-  const sonar::Trajectory trajectory = sonar::load_pose_csv(poses);
-  sonar::SceneLoadResult loaded = sonar::load_gltf_scene(scene);
+  const sonar::Trajectory trajectory = reading(poses, [&] { return sonar::load_pose_csv(poses); });
+  sonar::SceneLoadResult loaded = reading(scene, [&] { return sonar::load_gltf_scene(scene); });
   if (!quiet)
     for (const std::string& w : loaded.warnings) sonar::warn(w);
 
@@ -124,9 +151,14 @@ int run(int argc, char** argv) {
   if (!frames.empty()) settings.frames = sonar::parse_frame_range(frames, "--frames");
 
   sonar::ProgressBar bar(stderr, !quiet);
-  const sonar::RenderReport report = sonar::run_render_job(
-      loaded.scene, trajectory, sonar, {scene, poses, sonar_spec}, settings,
-      [&bar](std::size_t done, std::size_t total) { bar.update(done, total); });
+  sonar::RenderReport report;
+  try {
+    report = sonar::run_render_job(loaded.scene, trajectory, sonar, {scene, poses, sonar_spec}, settings,
+                                   [&bar](std::size_t done, std::size_t total) { bar.update(done, total); });
+  } catch (const std::bad_alloc&) {
+    throw sonar::OutputError(out_dir + ": out of memory while rendering (lower rays_per_beam, range_bins, "
+                             "--fan-height or --threads)");
+  }
   bar.finish();
   if (!quiet)
     std::printf("%zu frames in %.2f s (%.1f frames/s) -> %s\n", report.frames, report.seconds,

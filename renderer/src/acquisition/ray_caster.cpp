@@ -440,6 +440,7 @@ EmbreeIsa embree_isa_used(EmbreeIsa cap) {
 }
 
 std::size_t RayCaster::meshes_cast() const { return impl_->meshes_cast; }
+const Imath::V3d& RayCaster::origin() const { return impl_->origin; }
 bool RayCaster::has_reflectivity_textures() const { return impl_->textured; }
 const std::vector<ReflectivityMap>& RayCaster::reflectivity_maps() const { return impl_->maps; }
 

@@ -63,6 +63,9 @@ class RayCaster {
 
   // How many of the scene's meshes are in the acceleration structure.
   std::size_t meshes_cast() const;
+  // The centre of the scene's bounding box: geometry and rays are cast in
+  // float coordinates relative to it.
+  const Imath::V3d& origin() const;
 
   // Whether some cast mesh has a textured reflectivity (else the
   // texture_footprint layers would stay empty: a run need not ask for them).

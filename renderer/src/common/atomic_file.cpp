@@ -29,8 +29,9 @@ void write_atomically(const fs::path& path, const std::function<void(const fs::p
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
+    const std::string reason = ec.message();  // before remove() reuses ec
     fs::remove(tmp, ec);
-    throw OutputError(path.string() + ": cannot rename temporary file into place: " + ec.message());
+    throw OutputError(path.string() + ": cannot rename temporary file into place: " + reason);
   }
 }
 

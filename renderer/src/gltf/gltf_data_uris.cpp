@@ -45,11 +45,11 @@ void take(const std::string& path, nlohmann::json& doc, const char* array, bool 
     const std::string& uri = item["uri"].get_ref<const std::string&>();
     const auto marker = uri.find(";base64,");
     if (uri.rfind("data:", 0) != 0 || marker == std::string::npos) continue;
-    EmbeddedData::Item taken{i, {}, -1};
+    EmbeddedData::Item taken{i, {}, 0};
     if (is_buffer) {
       const auto length = item.find("byteLength");
       if (length == item.end() || !length->is_number_unsigned()) continue;  // left for tinygltf to report
-      taken.declared_length = length->get<std::int64_t>();
+      taken.declared_length = length->get<std::uint64_t>();
     }
     if (!decode_base64(std::string_view(uri).substr(marker + 8), taken.bytes))
       throw InputError(path, element(array, i) + " (data URI)", "invalid base64 data");
@@ -71,7 +71,7 @@ std::string take_data_uris(const std::string& path, std::string_view json, Embed
 
 void put_data_uris_back(const std::string& path, EmbeddedData& data, tinygltf::Model& model) {
   for (EmbeddedData::Item& b : data.buffers) {
-    const std::int64_t size = static_cast<std::int64_t>(b.bytes.size());
+    const std::uint64_t size = b.bytes.size();
     if (size != b.declared_length)
       throw InputError(path, element("buffers", b.index) + " (data URI)",
                        "holds " + std::to_string(size) + " bytes but byteLength is " +

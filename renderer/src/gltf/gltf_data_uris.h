@@ -16,7 +16,7 @@ struct EmbeddedData {
   struct Item {
     std::size_t index;                 // into buffers or images
     std::vector<unsigned char> bytes;  // decoded
-    std::int64_t declared_length;      // byteLength of a buffer; -1 for an image
+    std::uint64_t declared_length;     // byteLength of a buffer; 0 for an image
   };
   std::vector<Item> buffers, images;
 };

@@ -189,7 +189,7 @@ void diagnose(const std::string& path, const std::string& json_text, std::int64_
     const auto& b = (*buffers)[i];
     if (!b.is_object() || !b.contains("byteLength") || !b["byteLength"].is_number_unsigned())
       throw InputError(path, element("buffers", i), "byteLength missing or not a non-negative integer");
-    const std::int64_t declared = b["byteLength"].get<std::int64_t>();
+    const std::uint64_t declared = b["byteLength"].get<std::uint64_t>();
     std::string uri = b.contains("uri") && b["uri"].is_string() ? b["uri"].get<std::string>() : "";
     std::int64_t actual;
     std::string name = element("buffers", i);
@@ -207,10 +207,10 @@ void diagnose(const std::string& path, const std::string& json_text, std::int64_
       actual = size_on_disk(base / percent_decoded(uri));
       if (actual < 0) throw InputError(path, name, "cannot open the buffer file");
     }
-    if (actual >= 0 && actual < declared)
+    if (actual >= 0 && static_cast<std::uint64_t>(actual) < declared)
       throw InputError(path, name, "holds " + std::to_string(actual) + " bytes but byteLength is " +
                                        std::to_string(declared) + " (truncated?)");
-    if (actual >= 0 && !uri.empty() && actual != declared)
+    if (actual >= 0 && !uri.empty() && static_cast<std::uint64_t>(actual) != declared)
       throw InputError(path, name, "holds " + std::to_string(actual) + " bytes but byteLength is " +
                                        std::to_string(declared));
   }

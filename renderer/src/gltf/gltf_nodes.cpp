@@ -96,11 +96,13 @@ std::vector<MeshInstance> mesh_instances(const Context& ctx) {
   // the walk below terminates (a cycle has no root and is never reached).
   std::vector<MeshInstance> instances;
   std::vector<std::pair<int, Imath::M44d>> stack;
+  std::vector<char> reached(m.nodes.size(), 0);
   const std::vector<int> roots = scene_roots(ctx, parent);
   for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, kYUpToZUp);
   while (!stack.empty()) {
     const auto [index, parent_to_world] = stack.back();
     stack.pop_back();
+    reached[static_cast<std::size_t>(index)] = 1;
     const tinygltf::Node& n = m.nodes[static_cast<std::size_t>(index)];
     const Imath::M44d to_world = local_matrix(ctx, index) * parent_to_world;
     if (n.mesh >= 0 || n.mesh < -1) {
@@ -108,6 +110,16 @@ std::vector<MeshInstance> mesh_instances(const Context& ctx) {
       instances.push_back(MeshInstance{index, to_world});
     }
     for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.emplace_back(*c, to_world);
+  }
+  // Without scenes every node belongs to the scene: the ones no root reaches
+  // are in a parent cycle.
+  if (m.scenes.empty() && m.defaultScene < 0) {
+    std::size_t cycle = 0, first = 0;
+    for (std::size_t i = 0; i < reached.size(); ++i)
+      if (!reached[i] && cycle++ == 0) first = i;
+    if (cycle > 0)
+      ctx.warn(element("nodes", first), "is in a parent cycle with " + std::to_string(cycle - 1) +
+                                            " other nodes (no root reaches them): they are skipped");
   }
   return instances;
 }

@@ -35,12 +35,17 @@ PolarGrid::PolarGrid(int rows_, int cols_, const SonarDescription& d)
       rows(rows_),
       cols(cols_) {}
 
+int fan_width(const SonarDescription& d, int height) {
+  const double aperture = d.azimuth_aperture_deg * kPi / 180.0;
+  const double half_extent = height * std::sin(std::min(aperture, kPi) / 2);
+  return 2 * std::max(0, static_cast<int>(std::ceil(half_extent - 0.5))) + 1;
+}
+
 FanMapping::FanMapping(int rows, int cols, const SonarDescription& d, int height)
     : rows_(rows), cols_(cols), height_(height) {
   if (rows < 1 || cols < 1) throw std::invalid_argument("FanMapping: polar image must be at least 1 x 1");
   if (height < 1) throw std::invalid_argument("FanMapping: height must be at least 1");
 
-  const double aperture = d.azimuth_aperture_deg * kPi / 180.0;
   const PolarGrid grid(rows, cols, d);
 
   // The apex is at the middle of the bottom edge and Rmax reaches the top
@@ -49,9 +54,8 @@ FanMapping::FanMapping(int rows, int cols, const SonarDescription& d, int height
   // 180 deg, whose rear half lies below the apex and is not shown), with an
   // odd width so that the boresight runs along the centre column.
   pixels_per_metre_ = height / d.range_max_m;
-  const double half_extent = height * std::sin(std::min(aperture, kPi) / 2);
-  half_width_ = std::max(0, static_cast<int>(std::ceil(half_extent - 0.5)));
-  width_ = 2 * half_width_ + 1;
+  width_ = fan_width(d, height);
+  half_width_ = width_ / 2;
   taps_.reserve(static_cast<std::size_t>(width_) * height_);
 
   for (int y = 0; y < height_; ++y) {

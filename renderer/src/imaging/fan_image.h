@@ -33,6 +33,10 @@ struct PolarGrid {
   }
 };
 
+// The width of a fan image `height` pixels high: as wide as the fan's widest
+// point (odd, so that the boresight runs along the centre column).
+int fan_width(const SonarDescription& d, int height);
+
 // polar: rows = M (row 0 farthest), cols = Nb (col 0 port-most). The fan has
 // the sonar at the bottom centre, range upwards, port on the left; pixels
 // outside the fan are 0. Bilinear in (range, azimuth). `height` is the image

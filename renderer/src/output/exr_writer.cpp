@@ -163,7 +163,7 @@ class ExrWriter final : public LayerWriter {
           }
         }
         os.close();
-        if (!os) throw OutputError(path.string() + ": write failed: " + std::strerror(errno));
+        if (!os) throw OutputError(path.string() + ": write failed: " + std::strerror(errno ? errno : EIO));
       } catch (const OutputError&) {
         throw;
       } catch (const std::exception& e) {

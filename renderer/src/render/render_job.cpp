@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <charconv>
@@ -16,6 +17,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "render/run_checks.h"
 #include "trajectory/pose_csv.h"
 
 #ifndef SONAR_VERSION
@@ -116,8 +118,18 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
     throw OutputError((settings.out_dir / run_names.manifest).string() +
                       ": exists (pass --overwrite to replace the dataset)");
 
+  // What cannot be rendered is refused before the renderer allocates.
+  check_fan_size(sonar, settings.outputs);
+  // More threads than the machine's make TBB print a warning and give nothing.
+  const int threads = std::min(settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency(),
+                               tbb::this_task_arena::max_concurrency());
+  const int workers = static_cast<int>(std::min<std::size_t>(selected.size(), threads));
+  check_run_memory(estimate_run_memory(scene, sonar, settings.outputs, layers_needed(sonar, !scene.textures.empty()),
+                                       workers),
+                   settings.memory_available > 0 ? settings.memory_available : available_memory(), inputs.sonar);
   const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa);
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  check_pose_precision(selected, renderer.caster().origin(), sonar, inputs.poses);
+  tbb::task_arena arena(threads);
   tbb::enumerable_thread_specific<FrameBuffers> buffers;
   std::mutex progress_mutex;
   std::size_t done = 0;

@@ -34,6 +34,7 @@ struct RenderSettings {
   int threads = 0;                   // 0 = all cores
   bool overwrite = false;
   EmbreeIsa embree_isa = EmbreeIsa::Auto;  // cap on Embree's instruction set
+  std::uint64_t memory_available = 0;      // bytes the run may take; 0: what the machine has free
 };
 
 struct RenderReport {
@@ -45,7 +46,9 @@ struct RenderReport {
 // Called after each finished frame, from worker threads (serialised).
 using ProgressCallback = std::function<void(std::size_t done, std::size_t total)>;
 
-// Throws InputError when no frame is selected and OutputError when a file
+// Throws InputError when no frame is selected, when a pose is too far from
+// the scene for float precision, or when the run would not fit in memory
+// (render/run_checks.h), and OutputError when a file
 // would be overwritten without settings.overwrite (checked before any
 // rendering) or cannot be written.
 RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, const SonarDescription& sonar,

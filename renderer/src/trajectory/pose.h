@@ -15,6 +15,7 @@ struct Pose {
   double time_s = 0.0;
   Imath::V3d position;
   Imath::Quatd orientation;  // Imath::Quatd(r = w, v = (x, y, z))
+  std::size_t line = 0;      // its row's line in the pose CSV, for messages (0: not read from a file)
 };
 
 struct Trajectory {

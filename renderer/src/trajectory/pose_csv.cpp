@@ -49,6 +49,7 @@ class RowReader {
   }
 
   std::int64_t integer(Column c) const { return number<std::int64_t>(c, "an integer"); }
+  std::size_t line() const { return line_; }
 
   [[noreturn]] void fail(Column c, const std::string& message) const {
     throw InputError(path_, location() + ", column " + kColumnNames[c], message);
@@ -121,6 +122,7 @@ std::array<std::size_t, kColumnCount> find_columns(const std::string& path, cons
 
 Pose read_pose(const RowReader& row) {
   Pose p;
+  p.line = row.line();
   p.frame = row.integer(kFrame);
   p.time_s = row.real(kTime);
   p.position = Imath::V3d(row.real(kX), row.real(kY), row.real(kZ));

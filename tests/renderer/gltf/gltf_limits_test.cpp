@@ -178,5 +178,26 @@ TEST(GltfLimits, SceneThatIsAFifo) {
   EXPECT_NE(load_error(path).message().find("not a regular file"), std::string::npos);
 }
 
+// 2^64 - 1 was shown as -1.
+TEST(GltfLimits, HugeByteLengthOfADataUri) {
+  expect_error([](Json& j) { j["buffers"][0]["byteLength"] = ~std::uint64_t(0); }, "buffers[0] (data URI)",
+               "byteLength is 18446744073709551615", GltfLayout::Embedded);
+}
+
+// Without scenes, nodes in a parent cycle were dropped without a word.
+TEST(GltfLimits, ParentCycleIsAWarning) {
+  test::TempDir dir;
+  const std::string path = triangle_scene().write(dir.path(), "scene", GltfLayout::Embedded, [](Json& j) {
+    j.erase("scenes");
+    j.erase("scene");
+    j["nodes"].push_back({{"children", {2}}});
+    j["nodes"].push_back({{"children", {1}}});
+  });
+  const SceneLoadResult r = load_gltf_scene(path);
+  EXPECT_EQ(r.scene.meshes.size(), 1u);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_EQ(r.warnings[0], path + ": nodes[1]: is in a parent cycle with 1 other nodes (no root reaches them): they are skipped");
+}
+
 }  // namespace
 }  // namespace sonar

@@ -3,6 +3,8 @@
 // non-zero exit and nothing written.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include "support/cli_run.h"
 
 #include <OpenImageIO/imageio.h>
@@ -190,6 +192,70 @@ TEST_F(Cli, ExistingDatasetIsNotOverwritten) {
   EXPECT_NE(again.out.find("--overwrite"), std::string::npos) << again.out;
   EXPECT_EQ(fs::last_write_time(frame), before);
   EXPECT_EQ(run(example_args("--frames 0:1 --seed 5 --overwrite")).exit_code, 0);
+}
+
+// Usage errors exited 104-114 with two lines; --fan-height 0 printed the
+// 300 digits of DBL_MAX.
+TEST_F(Cli, UsageErrorsAreOneLineAndExit1) {
+  for (const char* args : {"--bogus", "--threads -2", "--fan-height 0", "--fan-height abc", "--png-compression lzw"}) {
+    const CliRun r = run(example_args(args));
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.out;
+    EXPECT_EQ(lines(r.out), 1) << args << ": " << r.out;
+    EXPECT_LT(r.out.size(), 200u) << args << ": " << r.out;
+  }
+  EXPECT_EQ(run("--help").exit_code, 0);
+}
+
+// CLI11 saturated out-of-range seeds silently (the JSON field refuses them).
+TEST_F(Cli, SeedOutOfRange) {
+  for (const char* seed : {"18446744073709551616", "-1", "1e3", "0x10"})
+    expect_one_line_error(run(example_args(std::string("--seed ") + seed)), "--seed", seed);
+}
+
+// y = 1e19 tripped Embree's ray.valid() assertion: exit 134, output left partial.
+TEST_F(Cli, FarPose) {
+  const fs::path p = write("poses.csv", "frame,time_s,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,1,0,0,0\n1,0.1,0,1e19,1,1,0,0,0\n");
+  const CliRun r = run(example_args("--poses " + p.string()));
+  EXPECT_EQ(r.exit_code, 1);
+  expect_one_line_error(r, p.string(), "line 3");
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "sonar.json"));
+}
+
+// --fan-height 100000 died in std::bad_alloc.
+TEST_F(Cli, FanTooLarge) {
+  expect_one_line_error(run(example_args("--fan --fan-height 60000")), "--fan-height 60000", "pixels");
+}
+
+TEST_F(Cli, RunThatCannotFitInMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer maps terabytes of shadow memory: no address-space limit can be set";
+#endif
+  // 96 x 1048576 footprint rays: 5.3 GiB a thread of layers, 2.6 GiB of
+  // pattern, refused under a 3 GiB address-space limit before rendering.
+  const fs::path p = write("sonar.json", "{\"elevation_scheme\": \"footprint\", \"rays_per_beam\": 1048576}");
+  const CliRun r = sonar::test::run_command("ulimit -v 3000000; " + std::string(SONAR_RENDER_EXE),
+                                            "--input " + kExample.string() + " --sonar " + p.string() + " --out " +
+                                                (dir_ / "out").string() + " --threads 1 -q");
+  expect_one_line_error(r, p.string(), "field rays_per_beam");
+}
+
+TEST_F(Cli, SceneThatIsAFolder) {
+  expect_one_line_error(run(example_args("--scene " + dir_.string())), dir_.string(), "is a directory");
+}
+
+// A FIFO as the pose CSV hung forever.
+TEST_F(Cli, PosesThatAreAFifo) {
+  const fs::path fifo = dir_ / "poses.csv";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const CliRun r = sonar::test::run_command(std::string("timeout 60 ") + SONAR_RENDER_EXE, example_args("--poses " + fifo.string()));
+  expect_one_line_error(r, fifo.string(), "not a regular file");
+}
+
+// More threads than cores made TBB print a warning, under -q too.
+TEST_F(Cli, QuietIsQuietWithManyThreads) {
+  const CliRun r = run(example_args("--frames 0:2 --threads 64"));
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(r.out, "");
 }
 
 }  // namespace

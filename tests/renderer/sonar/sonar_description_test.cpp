@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "support/error_of.h"
 #include "support/process_temp_dir.h"
 
 namespace sonar {
@@ -24,17 +25,7 @@ std::filesystem::path write_temp(const std::string& name, const std::string& tex
   return path;
 }
 
-// The InputError thrown by f, or a test failure when nothing is thrown.
-template <class F>
-InputError error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return InputError("", "", "");
-}
+using test::error_of;
 
 TEST(SonarDescription, EmptyObjectTakesThePaperDefaults) {
   const SonarDescription d = parse_sonar_description(json::object(), "t.json");
