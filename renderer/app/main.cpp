@@ -60,10 +60,13 @@ int run(int argc, char** argv) {
   std::string scene, poses, sonar_spec, input_dir, out_dir, frames;
   int threads = 0;
   bool no_noise = false, exr = false, fan = false, overwrite = false, quiet = false, list = false;
+  bool allow_outside_uris = false;
   int fan_height = 0;
   std::string seed_text;
   app.add_option("--scene", scene, "glTF scene (.gltf or .glb), Z-up world after glTF's Y-up conversion");
   app.add_option("--poses", poses, "pose CSV: frame,time_s,x,y,z,qw,qx,qy,qz (body -> world)");
+  app.add_flag("--allow-outside-uris", allow_outside_uris,
+               "let the scene's buffer and image URIs name files outside its folder (refused by default)");
   app.add_option("--sonar", sonar_spec, "preset id (see --list-presets) or sonar description JSON file");
   app.add_option("--input", input_dir,
                  "folder exported by the Blender add-on: scene.gltf|glb, poses.csv, sonar.json (each can be overridden)");
@@ -134,7 +137,7 @@ int run(int argc, char** argv) {
   if (*seed_opt) sonar.seed = parse_seed(seed_text);
   if (no_noise) sonar.noise.model = sonar::NoiseModel::None;
   const sonar::Trajectory trajectory = reading(poses, [&] { return sonar::load_pose_csv(poses); });
-  sonar::SceneLoadResult loaded = reading(scene, [&] { return sonar::load_gltf_scene(scene); });
+  sonar::SceneLoadResult loaded = reading(scene, [&] { return sonar::load_gltf_scene(scene, allow_outside_uris); });
   if (!quiet)
     for (const std::string& w : loaded.warnings) sonar::warn(w);
 

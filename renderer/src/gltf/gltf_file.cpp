@@ -135,15 +135,73 @@ std::unordered_set<std::string> external_image_files(std::string_view json, cons
   return files;
 }
 
-// File callbacks for tinygltf: buffers are read; external images get a
-// one-byte stand-in, and whether a file exists is asked without opening it.
-bool file_exists(const std::string& path, void*) {
+// Where a scene's URIs may read: its folder (canonical), or anywhere.
+struct UriScope {
+  std::filesystem::path folder;  // empty: anywhere
+  bool contains(const std::filesystem::path& file) const {
+    if (folder.empty()) return true;
+    std::error_code ec;
+    const std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(file, ec), ec);
+    if (ec) return false;
+    return std::mismatch(folder.begin(), folder.end(), p.begin(), p.end()).first == folder.end();
+  }
+};
+
+UriScope uri_scope(const std::string& scene, bool allow_outside) {
+  if (allow_outside) return {};
   std::error_code ec;
-  return std::filesystem::exists(path, ec);
+  const std::filesystem::path dir = std::filesystem::path(scene).parent_path();
+  UriScope s{std::filesystem::weakly_canonical(std::filesystem::absolute(dir.empty() ? "." : dir, ec), ec)};
+  if (ec) throw InputError(scene, "", "cannot resolve the scene's folder: " + ec.message());
+  return s;
 }
 
-bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* images) {
-  if (static_cast<const std::unordered_set<std::string>*>(images)->count(path)) {
+// Every external buffer and image URI, as this loader and tinygltf decode
+// it, must name a file in scope.
+void check_uri_scope(const std::string& path, std::string_view json, const UriScope& scope) {
+  if (scope.folder.empty() || json.find("\"uri\"") == std::string_view::npos) return;
+  const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return;  // tinygltf reports it
+  for (const char* array : {"buffers", "images"}) {
+    const auto items = doc.find(array);
+    if (items == doc.end() || !items->is_array()) continue;
+    for (std::size_t i = 0; i < items->size(); ++i) {
+      const auto& item = (*items)[i];
+      if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string uri = item["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      std::string spaced = uri;
+      std::replace(spaced.begin(), spaced.end(), '+', ' ');
+      for (const std::string& u : {uri, spaced})
+        if (!scope.contains(uri_file(path, u)))
+          throw InputError(path, element(array, i) + " (" + uri + ")",
+                           "names a file outside the scene's folder " + scope.folder.string() +
+                               " (pass --allow-outside-uris to read it)");
+    }
+  }
+}
+
+// File callbacks for tinygltf: buffers are read; external images get a
+// one-byte stand-in, and whether a file exists is asked without opening it.
+// Files out of scope do not exist for tinygltf (nor does its fallback of
+// the working folder, then).
+struct FileAccess {
+  std::unordered_set<std::string> images;
+  UriScope scope;
+};
+
+bool file_exists(const std::string& path, void* access) {
+  std::error_code ec;
+  return static_cast<const FileAccess*>(access)->scope.contains(path) && std::filesystem::exists(path, ec);
+}
+
+bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* access) {
+  const FileAccess& files = *static_cast<const FileAccess*>(access);
+  if (!files.scope.contains(path)) {
+    *err = path + " is outside the scene's folder";
+    return false;
+  }
+  if (files.images.count(path)) {
     out->assign(1, 0);
     return true;
   }
@@ -243,13 +301,14 @@ std::filesystem::path uri_file(const std::string& scene, const std::string& uri)
   return std::filesystem::path(scene).parent_path() / percent_decoded(uri);
 }
 
-tinygltf::Model parse_gltf_file(const std::string& path) {
+tinygltf::Model parse_gltf_file(const std::string& path, bool allow_outside) {
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(&keep_encoded_bytes, nullptr);
-  std::unordered_set<std::string> image_files;
+  FileAccess access{{}, uri_scope(path, allow_outside)};
+  std::unordered_set<std::string>& image_files = access.images;
   parser.SetFsCallbacks({&file_exists, &tinygltf::ExpandFilePath, &read_unless_image, &tinygltf::WriteWholeFile,
-                         &image_files});
+                         &access});
   tinygltf::Model model;
   {
     // The file's bytes are dropped as soon as tinygltf has its own copy.
@@ -262,8 +321,9 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
                             // matters depends on whether a material uses them, decided later.
     if (has_glb_magic(bytes)) {
       const GlbChunks chunks = check_glb_layout(path, bytes);
-      check_json_depth(std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length),
-                       path, "GLB chunk 0, ");
+      const std::string_view json(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length);
+      check_json_depth(json, path, "GLB chunk 0, ");
+      check_uri_scope(path, json, access.scope);
       image_files = external_image_files(
           std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length), base_dir);
       if (!parser.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), size, base_dir)) {
@@ -276,6 +336,7 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
         throw InputError(path, "GLB header", "no 'glTF' magic: not a binary glTF file");
       const char* text = reinterpret_cast<const char*>(bytes.data());
       check_json_depth(std::string_view(text, bytes.size()), path);
+      check_uri_scope(path, std::string_view(text, bytes.size()), access.scope);
       EmbeddedData embedded;
       std::string rewritten;
       if (std::string_view(text, bytes.size()).find("data:") != std::string_view::npos)

@@ -10,7 +10,10 @@
 
 namespace sonar::gltf {
 
-tinygltf::Model parse_gltf_file(const std::string& path);
+// allow_outside: URIs may name files outside the scene file's folder (by
+// "../", percent-encoded or not, absolute paths or symbolic links); by
+// default every external buffer and image must lie inside it.
+tinygltf::Model parse_gltf_file(const std::string& path, bool allow_outside = false);
 
 // A URI reference as a relative file path: %XX escapes decoded (RFC 3986;
 // "a%20b.bin" -> "a b.bin", while '+' stays '+').

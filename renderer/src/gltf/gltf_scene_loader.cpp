@@ -10,8 +10,8 @@
 
 namespace sonar {
 
-SceneLoadResult load_gltf_scene(const std::string& path) {
-  const tinygltf::Model model = gltf::parse_gltf_file(path);
+SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside) {
+  const tinygltf::Model model = gltf::parse_gltf_file(path, allow_uris_outside);
   SceneLoadResult result;
   const gltf::Context ctx{path, model, result.warnings};
   gltf::MaterialTable materials(ctx, result.scene);

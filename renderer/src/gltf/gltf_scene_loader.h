@@ -24,6 +24,8 @@ struct SceneLoadResult {
 // Not supported (an InputError when required by the file): Draco and meshopt
 // compression, KHR_mesh_quantization. Skins and morph targets are ignored
 // (the mesh is loaded in its bind pose / base shape).
-SceneLoadResult load_gltf_scene(const std::string& path);
+// External buffers and images must lie inside the scene file's folder
+// unless `allow_uris_outside` (see parse_gltf_file).
+SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside = false);
 
 }  // namespace sonar

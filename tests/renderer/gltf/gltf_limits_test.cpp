@@ -199,5 +199,48 @@ TEST(GltfLimits, ParentCycleIsAWarning) {
   EXPECT_EQ(r.warnings[0], path + ": nodes[1]: is in a parent cycle with 1 other nodes (no root reaches them): they are skipped");
 }
 
+// "../" in a URI read files outside the scene's folder (../../etc/passwd
+// was opened and read), also percent-encoded.
+TEST(GltfLimits, UrisAreConfinedToTheScenesFolder) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir.path() / "scene");
+  const std::string path = triangle_scene().write(dir.path() / "scene", "scene", GltfLayout::ExternalBin);
+  std::filesystem::rename(dir.path() / "scene" / "scene.bin", dir.path() / "outside.bin");
+  for (const std::string& uri : std::vector<std::string>{"../outside.bin", "%2e%2e/outside.bin", "%2E%2E%2Foutside.bin",
+                                (dir.path() / "outside.bin").string()}) {
+    Json doc;
+    {
+      std::ifstream in(path);
+      in >> doc;
+    }
+    doc["buffers"][0]["uri"] = uri;
+    std::ofstream(path) << doc.dump();
+    const InputError e = load_error(path);
+    EXPECT_EQ(e.location(), "buffers[0] (" + uri + ")") << e.what();
+    EXPECT_NE(e.message().find("outside the scene's folder"), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("--allow-outside-uris"), std::string::npos) << e.what();
+    if (uri[0] != '/')  // (tinygltf joins even absolute URIs to the scene's folder)
+      EXPECT_EQ(load_gltf_scene(path, true).scene.meshes.size(), 1u) << uri;  // when allowed
+  }
+  // A symbolic link inside the folder that leads out of it is outside too.
+  std::filesystem::create_symlink(dir.path() / "outside.bin", dir.path() / "scene" / "link.bin");
+  Json doc;
+  {
+    std::ifstream in(path);
+    in >> doc;
+  }
+  doc["buffers"][0]["uri"] = "link.bin";
+  std::ofstream(path) << doc.dump();
+  EXPECT_EQ(load_error(path).location(), "buffers[0] (link.bin)");
+}
+
+TEST(GltfLimits, ImageUrisAreConfinedToo) {
+  test::TempDir dir;
+  const std::string path = triangle_scene().write(dir.path(), "scene", GltfLayout::Embedded, [](Json& j) {
+    j["images"] = Json::array({{{"uri", "../../etc/passwd"}}});
+  });
+  EXPECT_EQ(load_error(path).location(), "images[0] (../../etc/passwd)");
+}
+
 }  // namespace
 }  // namespace sonar
