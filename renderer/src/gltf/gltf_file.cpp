@@ -29,6 +29,9 @@ std::vector<unsigned char> read_whole_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path, "", std::string("cannot open the scene file: ") + std::strerror(errno));
   const std::streamoff size = in.tellg();
+  // tinygltf takes sizes in 32 bits: refused before the file is read.
+  if (size > static_cast<std::streamoff>(std::numeric_limits<std::uint32_t>::max()))
+    throw InputError(path, "", "scene files of 4 GiB and more are not supported");
   std::vector<unsigned char> bytes(static_cast<std::size_t>(size > 0 ? size : 0));
   in.seekg(0);
   if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), size))
@@ -314,8 +317,6 @@ tinygltf::Model parse_gltf_file(const std::string& path, bool allow_outside) {
     // The file's bytes are dropped as soon as tinygltf has its own copy.
     const std::vector<unsigned char> bytes = read_whole_file(path);
     if (bytes.empty()) throw InputError(path, "", "the scene file is empty");
-    if (bytes.size() > std::numeric_limits<std::uint32_t>::max())
-      throw InputError(path, "", "scene files of 4 GiB and more are not supported");
     const unsigned size = static_cast<unsigned>(bytes.size());
     std::string err, warn;  // tinygltf's warnings are about images it could not read; whether that
                             // matters depends on whether a material uses them, decided later.

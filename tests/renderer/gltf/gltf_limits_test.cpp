@@ -242,5 +242,16 @@ TEST(GltfLimits, ImageUrisAreConfinedToo) {
   EXPECT_EQ(load_error(path).location(), "images[0] (../../etc/passwd)");
 }
 
+// A scene file of 4 GiB was read whole before its size was refused.
+TEST(GltfLimits, SceneFileOver4GiBIsRefusedUnread) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "big.glb").string();
+  std::ofstream(path).put('g');
+  std::filesystem::resize_file(path, std::uint64_t(1) << 32);  // sparse: no disk used
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_NE(load_error(path).message().find("4 GiB"), std::string::npos);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
+}
+
 }  // namespace
 }  // namespace sonar
