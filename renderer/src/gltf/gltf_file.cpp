@@ -337,13 +337,13 @@ tinygltf::Model parse_gltf_file(const std::string& path, bool allow_outside) {
         throw InputError(path, "GLB header", "no 'glTF' magic: not a binary glTF file");
       const char* text = reinterpret_cast<const char*>(bytes.data());
       check_json_depth(std::string_view(text, bytes.size()), path);
-      check_uri_scope(path, std::string_view(text, bytes.size()), access.scope);
       EmbeddedData embedded;
       std::string rewritten;
       if (std::string_view(text, bytes.size()).find("data:") != std::string_view::npos)
         rewritten = take_data_uris(path, std::string_view(text, bytes.size()), embedded);
       const char* json = rewritten.empty() ? text : rewritten.data();
       const std::size_t json_size = rewritten.empty() ? bytes.size() : rewritten.size();
+      check_uri_scope(path, std::string_view(json, json_size), access.scope);  // data URIs taken out: a short parse
       image_files = external_image_files(std::string_view(json, json_size), base_dir);
       if (!parser.LoadASCIIFromString(&model, &err, &warn, json, static_cast<unsigned>(json_size), base_dir)) {
         diagnose(path, std::string(json, json_size), -1);
