@@ -39,6 +39,7 @@ def build(out):
     out = pathlib.Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+    os.fchmod(fd, 0o644)  # mkstemp makes it 0600; the zip is read by others (an installed package)
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:

@@ -239,6 +239,8 @@ class ZipTest(unittest.TestCase):
                 subprocess.run([sys.executable, str(REPO / "blender_addon" / "build_zip.py"), "--out",
                                 str(pathlib.Path(tmp) / name)], check=True, capture_output=True)
                 digests.append((pathlib.Path(tmp) / name).read_bytes())
+                # Readable by everyone, like any installed file (not mkstemp's 0600).
+                self.assertEqual((pathlib.Path(tmp) / name).stat().st_mode & 0o777, 0o644)
         self.assertEqual(digests[0], digests[1])
 
 
