@@ -8,13 +8,15 @@ the sRGB code of the reflectivity asked for, so the renderer sees that value.
 """
 import bpy
 
+from .compat import use_nodes
+
 TEXTURE_NODE = "Sonar reflectivity"
 RELIEF_NODE = "Sonar relief"
 RELIEF_MAP_NODE = "Sonar relief map"
 
 
 def _principled(material):
-    material.use_nodes = True
+    use_nodes(material)
     nodes = material.node_tree.nodes
     for node in nodes:
         if node.type == "BSDF_PRINCIPLED":

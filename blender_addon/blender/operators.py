@@ -5,6 +5,7 @@ from bpy.props import BoolProperty, EnumProperty, StringProperty
 from ..core import SonarError, sonar_description
 from ..core import trajectory as maths
 from . import export, materials, preview, seabed, sonar, trajectory
+from .compat import BLEND_RELATIVE_PATH
 
 _preset_items_cache = []
 
@@ -67,7 +68,7 @@ class SONAR_OT_load_description(_Reporting, bpy.types.Operator):
     bl_label = "Load Sonar JSON"
     bl_options = {"REGISTER", "UNDO"}
 
-    filepath: StringProperty(subtype="FILE_PATH")
+    filepath: StringProperty(subtype="FILE_PATH", options=BLEND_RELATIVE_PATH)
 
     def invoke(self, context, _event):
         context.window_manager.fileselect_add(self)
@@ -192,7 +193,7 @@ class SONAR_OT_export(_Reporting, bpy.types.Operator):
     bl_label = "Export Sonar Dataset"
     bl_options = {"REGISTER"}
 
-    directory: StringProperty(name="Folder", subtype="DIR_PATH",
+    directory: StringProperty(name="Folder", subtype="DIR_PATH", options=BLEND_RELATIVE_PATH,
                               description="The export folder (empty: the folder and overwrite set in the Sonar panel)")
     overwrite: BoolProperty(name="Overwrite", default=False, description="Replace an existing export")
     filter_folder: BoolProperty(default=True, options={"HIDDEN"})

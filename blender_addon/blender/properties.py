@@ -5,6 +5,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
 
 from ..core import sonar_description, textures_choice
 from . import materials, sonar
+from .compat import BLEND_RELATIVE_PATH
 
 
 def _sonar_field_property(field):
@@ -48,7 +49,8 @@ class SONAR_PG_seabed(bpy.types.PropertyGroup):
     """Settings of the next seabed to add"""
     size: FloatVectorProperty(name="Size (m)", size=2, min=0.01, default=(10.0, 10.0))
     texture: EnumProperty(name="Texture", items=textures_choice.ENUM_ITEMS, default="gaussian")
-    photo_path: StringProperty(name="Photo", subtype="FILE_PATH", description="Image file for the 'photo file' texture")
+    photo_path: StringProperty(name="Photo", subtype="FILE_PATH", options=BLEND_RELATIVE_PATH,
+                              description="Image file for the 'photo file' texture")
     resolution: IntProperty(name="Resolution (texels)", min=1, max=16384, default=1024,
                             description="Width and height of a generated texture")
     scale_to_sonar: BoolProperty(name="Scale to the sonar", default=True,
@@ -88,7 +90,8 @@ class SONAR_PG_trajectory(bpy.types.PropertyGroup):
 
 class SONAR_PG_export(bpy.types.PropertyGroup):
     """Where the sonar dataset is exported"""
-    directory: StringProperty(name="Folder", subtype="DIR_PATH", default="//sonar_export")
+    directory: StringProperty(name="Folder", subtype="DIR_PATH", default="//sonar_export",
+                              options=BLEND_RELATIVE_PATH)
     overwrite: BoolProperty(name="Overwrite", default=False, description="Replace an existing export in that folder")
 
 

@@ -5,7 +5,8 @@ from ..core import SonarError, poses
 from ..core import trajectory as maths
 
 
-def _fcurves(obj):
+def fcurves(obj):
+    """The F-curves of obj's action, whatever the Blender version."""
     action = obj.animation_data.action
     if hasattr(action, "fcurves"):  # Blender 3.x and 4.x
         return action.fcurves
@@ -22,7 +23,7 @@ def keyframe_waypoints(context, obj, waypoints):
         obj.rotation_euler = w.rotation
         obj.keyframe_insert("location", frame=w.frame)
         obj.keyframe_insert("rotation_euler", frame=w.frame)
-    for curve in _fcurves(obj):
+    for curve in fcurves(obj):
         for key in curve.keyframe_points:
             key.interpolation = "LINEAR"
         curve.update()

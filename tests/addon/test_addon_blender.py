@@ -15,6 +15,7 @@ support.enable_addon()
 
 import blender_addon.api as api  # noqa: E402
 from blender_addon.core import poses as pose_maths  # noqa: E402
+from blender_addon.blender.trajectory import fcurves  # noqa: E402
 from blender_addon.core import sonar_description, trajectory  # noqa: E402
 
 POSITION_TOL = 1e-6   # metres
@@ -200,7 +201,7 @@ class TrajectoryTest(unittest.TestCase):
             sonar.location, sonar.rotation_euler = loc, rot
             sonar.keyframe_insert("location", frame=frame)
             sonar.keyframe_insert("rotation_euler", frame=frame)
-        curves = {(c.data_path, c.array_index): c for c in sonar.animation_data.action.fcurves}
+        curves = {(c.data_path, c.array_index): c for c in fcurves(sonar)}
         self.assertTrue(all(k.interpolation == "BEZIER" for c in curves.values() for k in c.keyframe_points))
         self.scene.frame_start, self.scene.frame_end = 1, 20
         with support.temporary_folder() as tmp:
@@ -226,7 +227,7 @@ class TrajectoryTest(unittest.TestCase):
         sonar = add_sonar(location=(0.5, 0.0, -0.2), rotation=(0.0, 0.3, 0.0))
         sonar.parent = rig
         self.scene.frame_start, self.scene.frame_end = 1, 11
-        curves = {(c.data_path, c.array_index): c for c in rig.animation_data.action.fcurves}
+        curves = {(c.data_path, c.array_index): c for c in fcurves(rig)}
         with support.temporary_folder() as tmp:
             exported = self.export_poses(tmp)
         local_q = pose_maths.quat_from_euler_xyz(0.0, 0.3, 0.0)
