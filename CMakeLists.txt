@@ -28,8 +28,15 @@ endif()
 # machine that rendered them.
 add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 
-# Every dependency is a Debian 12 package (scripts/setup.sh installs them).
-find_package(embree 3 REQUIRED)
+# Every dependency is a Debian 12 or Debian 13 package (scripts/setup.sh
+# installs them). Embree: 4 (Debian 13) or 3 (Debian 12); common/embree.h
+# covers where their APIs differ.
+find_package(embree 4 QUIET)
+if(NOT embree_FOUND)
+  find_package(embree 3 REQUIRED)
+endif()
+string(REGEX MATCH "^[0-9]+" SONAR_EMBREE_MAJOR "${embree_VERSION}")
+message(STATUS "Embree ${embree_VERSION}")
 find_package(TinyGLTF REQUIRED)
 find_package(OpenImageIO REQUIRED)
 # Debian's OpenImageIO config lists /usr/include/opencv4 even when OpenCV's

@@ -1,7 +1,6 @@
 #include "acquisition/ray_caster.h"
 
 #include <Imath/ImathMatrix.h>
-#include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -15,6 +14,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "common/embree.h"
 #include "common/log.h"
 #include "scene/texture.h"
 
@@ -334,7 +334,7 @@ struct RayCaster::Impl {
   }
 
   // Fills packet p and casts it.
-  void cast_packet(const RayPattern& pattern, const Frame& f, std::size_t p, RTCIntersectContext& ctx,
+  void cast_packet(const RayPattern& pattern, const Frame& f, std::size_t p, embree::RayQuery& query,
                    Packet& pk) const {
     const std::size_t cols = static_cast<std::size_t>(pattern.columns());
     const std::size_t col = p % cols, row0 = (p / cols) * kPacket;
@@ -375,7 +375,7 @@ struct RayCaster::Impl {
       pk.rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
       pk.rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
-    rtcIntersect16(pk.valid, rtc_scene, &ctx, &pk.rh);
+    query.intersect16(pk.valid, rtc_scene, pk.rh);
   }
 };
 
@@ -388,7 +388,7 @@ constexpr std::pair<EmbreeIsa, const char*> kIsaNames[] = {
     {EmbreeIsa::Auto, "auto"}, {EmbreeIsa::Sse2, "sse2"}, {EmbreeIsa::Sse42, "sse4.2"},
     {EmbreeIsa::Avx, "avx"},   {EmbreeIsa::Avx2, "avx2"}, {EmbreeIsa::Avx512, "avx512"}};
 
-// Whether the CPU has `isa` as Embree 3 defines it (AVX-512: the Skylake-X
+// Whether the CPU has `isa` as Embree 3 and 4 define it (AVX-512: the Skylake-X
 // set F, CD, DQ, BW and VL; AVX2 with FMA, BMI1 and BMI2).
 bool cpu_has(EmbreeIsa isa) {
   __builtin_cpu_init();
@@ -512,9 +512,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, Impl::packet_count(pattern), kPacketsPerTile),
                     [&](const tbb::blocked_range<std::size_t>& r) {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    embree::RayQuery query(/*coherent=*/true);
     // Zeroed once: Embree leaves the hit fields of missed lanes as they were,
     // and the incidence loop below reads every lane.
     Impl::Packet pk{};
@@ -542,7 +540,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     };
     for (std::size_t packet = r.begin(); packet != r.end(); ++packet) {
       if (lookups + kPacket > kQueue) flush();
-      im.cast_packet(pattern, f, packet, ctx, pk);
+      im.cast_packet(pattern, f, packet, query, pk);
       const RTCHit16& hit = pk.rh.hit;
       const RTCRay16& ray = pk.rh.ray;
       for (int k = 0; k < kPacket; ++k) {
@@ -683,12 +681,10 @@ std::size_t RayCaster::cast_bare(const Pose& pose, const RayPattern& pattern) co
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, Impl::packet_count(pattern), kPacketsPerTile), std::size_t{0},
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t hits) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        embree::RayQuery query(/*coherent=*/true);
         Impl::Packet pk;
         for (std::size_t p = r.begin(); p != r.end(); ++p) {
-          im.cast_packet(pattern, f, p, ctx, pk);
+          im.cast_packet(pattern, f, p, query, pk);
           for (int k = 0; k < pk.count; ++k) hits += pk.rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
         }
         return hits;
@@ -702,8 +698,7 @@ std::size_t RayCaster::cast_bare_single(const Pose& pose, const RayPattern& patt
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, pattern.size(), kPacket * kPacketsPerTile), std::size_t{0},
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t hits) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
+        embree::RayQuery query(/*coherent=*/false);
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
           const V3f d = f.world(pattern.directions[i]);
           RTCRayHit rh;
@@ -721,7 +716,7 @@ std::size_t RayCaster::cast_bare_single(const Pose& pose, const RayPattern& patt
           rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
           rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
           rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-          rtcIntersect1(im.rtc_scene, &ctx, &rh);
+          query.intersect1(im.rtc_scene, rh);
           hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         }
         return hits;

@@ -28,7 +28,7 @@ enum class EmbreeIsa { Auto, Sse2, Sse42, Avx, Avx2, Avx512 };
 const char* embree_isa_name(EmbreeIsa isa);
 std::vector<std::string> embree_isa_names();
 bool parse_embree_isa(const std::string& name, EmbreeIsa& out);
-// The set Embree 3 uses on this CPU when capped at `cap` (Auto: no cap):
+// The set Embree uses on this CPU when capped at `cap` (Auto: no cap):
 // the highest one of the CPU's at or below the cap.
 EmbreeIsa embree_isa_used(EmbreeIsa cap);
 
