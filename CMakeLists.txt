@@ -66,10 +66,16 @@ add_library(libcsv::libcsv UNKNOWN IMPORTED)
 set_target_properties(libcsv::libcsv PROPERTIES IMPORTED_LOCATION "${LIBCSV_LIBRARY}"
                                                 INTERFACE_INCLUDE_DIRECTORIES "${LIBCSV_INCLUDE_DIR}")
 
+include(GNUInstallDirs)
+# The presets: the source tree's for programs run from the build folder, the
+# installed ones (this path from the program's folder) once installed.
 set(SONAR_PRESET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/renderer/presets")
+file(RELATIVE_PATH SONAR_INSTALLED_PRESET_DIR "${CMAKE_INSTALL_FULL_BINDIR}"
+     "${CMAKE_INSTALL_FULL_DATADIR}/sonarsim/presets")
 
 add_subdirectory(renderer)
 add_subdirectory(registration)
+include(cmake/install.cmake)
 
 if(SONAR_BUILD_TESTS)
   enable_testing()

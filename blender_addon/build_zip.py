@@ -4,9 +4,13 @@
 
 The zip holds the package as sonar_sim/, with copies of what it reads from
 the rest of the repository: the sonar presets (renderer/presets/*.json) and
-the seabed texture package with its photographs (textures/).
+the seabed texture package with its photographs (textures/). With
+--renderer PATH (an installed sonar-render, as `cmake --install` places it),
+the zip records that path in sonar_sim/installed.json, and the add-on runs
+that renderer without being configured.
 """
 import argparse
+import json
 import os
 import pathlib
 import sys
@@ -35,7 +39,7 @@ def contents():
         yield f"{PACKAGE}/textures/{path.relative_to(REPO / 'textures').as_posix()}", path
 
 
-def build(out):
+def build(out, renderer=None):
     out = pathlib.Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
@@ -43,12 +47,16 @@ def build(out):
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-            for name, path in contents():
+            def add(name, data):
                 # A fixed timestamp: the same sources give the same zip.
                 info = zipfile.ZipInfo(name, date_time=(2024, 1, 1, 0, 0, 0))
                 info.external_attr = 0o644 << 16
                 info.compress_type = zipfile.ZIP_DEFLATED
-                z.writestr(info, path.read_bytes())
+                z.writestr(info, data)
+            for name, path in contents():
+                add(name, path.read_bytes())
+            if renderer:
+                add(f"{PACKAGE}/installed.json", json.dumps({"sonar_render": renderer}) + "\n")
         os.replace(tmp, out)
     except BaseException:
         os.unlink(tmp)
@@ -59,8 +67,9 @@ def build(out):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default=str(REPO / "dist" / f"{PACKAGE}.zip"))
+    parser.add_argument("--renderer", help="the installed sonar-render, recorded for the add-on to find")
     args = parser.parse_args(argv)
-    print(build(args.out))
+    print(build(args.out, args.renderer))
     return 0
 
 

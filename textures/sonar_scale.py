@@ -118,8 +118,10 @@ def load_sonar(name_or_path):
     """A sonar description from a JSON file, or from a preset id (renderer/presets/<id>.json)."""
     path = pathlib.Path(name_or_path)
     if not path.is_file():
-        # The repository's presets, or the copies the add-on's zip carries beside this package.
-        for presets in (_PACKAGE.parent / "renderer" / "presets", _PACKAGE.parent / "presets"):
+        # The repository's presets, the copies the add-on's zip carries beside this package, or the
+        # installed ones (PREFIX/lib/python3/dist-packages/textures -> PREFIX/share/sonarsim/presets).
+        for presets in (_PACKAGE.parent / "renderer" / "presets", _PACKAGE.parent / "presets",
+                        _PACKAGE.parent.parent.parent.parent / "share" / "sonarsim" / "presets"):
             if (presets / f"{name_or_path}.json").is_file():
                 path = presets / f"{name_or_path}.json"
                 break

@@ -11,7 +11,7 @@ PREVIEW_IMAGE = "Sonar preview"
 
 
 def renderer_path(context):
-    """The add-on preference's sonar-render, else $SONAR_RENDER or PATH; None when there is none."""
+    """The installed sonar-render, else the add-on preference's, $SONAR_RENDER or PATH; None when there is none."""
     from .preferences import preferences
     prefs = preferences(context)
     return renderer_cli.find_sonar_render(prefs.renderer_path if prefs else "")
@@ -29,7 +29,8 @@ def preview_frame(context, frame=None):
     """Renders one frame; returns (image, shown in an Image Editor)."""
     executable = renderer_path(context)
     if executable is None:
-        raise SonarError("sonar-render not found: set its path in the add-on preferences or put it on PATH")
+        raise SonarError("sonar-render not found: install it (cmake --install, or the .deb), set its path in the "
+                         "add-on preferences, or put it on PATH")
     frame = context.scene.frame_current if frame is None else frame
     with tempfile.TemporaryDirectory(prefix="sonar-preview-") as tmp:
         dataset = export.export_dataset(context, pathlib.Path(tmp) / "export", frames=[frame])

@@ -1,14 +1,28 @@
 """Finding and running the renderer's command line, sonar-render."""
+import json
 import os
 import shutil
 import subprocess
 
-from . import SonarError
+from . import SonarError, resources
 
 
-def find_sonar_render(preferred=""):
-    """The preferred path when it is an executable, else $SONAR_RENDER, else sonar-render on PATH; or None."""
-    for candidate in (preferred, os.environ.get("SONAR_RENDER", "")):
+def installed_sonar_render():
+    """The sonar-render that the installed zip records (build_zip.py --renderer), or ''."""
+    try:
+        return json.loads((resources.PACKAGE_DIR / "installed.json").read_text())["sonar_render"]
+    except FileNotFoundError:
+        return ""
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise SonarError(f"{resources.PACKAGE_DIR / 'installed.json'}: field sonar_render: {error}") from None
+
+
+def find_sonar_render(preferred="", installed=None):
+    """The first executable of: the installed renderer (installed_sonar_render() unless given), the
+    preferred path, $SONAR_RENDER, sonar-render on PATH; or None."""
+    if installed is None:
+        installed = installed_sonar_render()
+    for candidate in (installed, preferred, os.environ.get("SONAR_RENDER", "")):
         if candidate:
             path = os.path.abspath(os.path.expanduser(candidate))
             if os.path.isfile(path) and os.access(path, os.X_OK):

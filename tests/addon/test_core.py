@@ -6,6 +6,8 @@ import pathlib
 import sys
 import tempfile
 import unittest
+import zipfile
+from unittest import mock
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
@@ -198,6 +200,19 @@ class RendererCliTest(unittest.TestCase):
                 renderer_cli.render(bad, "in", "out")
         self.assertNotEqual(renderer_cli.find_sonar_render("/nonexistent/sonar-render"), "/nonexistent/sonar-render")
 
+    def test_installed_renderer_comes_first(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            (pathlib.Path(tmp) / "a").mkdir()
+            installed = self.fake_renderer(pathlib.Path(tmp) / "a", "")
+            preferred = self.fake_renderer(tmp, "")
+            self.assertEqual(renderer_cli.find_sonar_render(preferred, installed=installed), installed)
+            # An installed path that is gone: the preference, then $SONAR_RENDER.
+            self.assertEqual(renderer_cli.find_sonar_render(preferred, installed="/nonexistent/x"), preferred)
+            with mock.patch.dict(os.environ, {"SONAR_RENDER": preferred}):
+                self.assertEqual(renderer_cli.find_sonar_render("", installed=""), preferred)
+        # Run from the repository there is no installed.json.
+        self.assertEqual(renderer_cli.installed_sonar_render(), "")
+
 
 class SeabedScaleTest(unittest.TestCase):
     """The add-on's texture scale: the sonar's resolution cell where its boresight meets the seabed."""
@@ -239,9 +254,20 @@ class ZipTest(unittest.TestCase):
                 subprocess.run([sys.executable, str(REPO / "blender_addon" / "build_zip.py"), "--out",
                                 str(pathlib.Path(tmp) / name)], check=True, capture_output=True)
                 digests.append((pathlib.Path(tmp) / name).read_bytes())
+                with zipfile.ZipFile(pathlib.Path(tmp) / name) as z:
+                    self.assertNotIn("sonar_sim/installed.json", z.namelist())
                 # Readable by everyone, like any installed file (not mkstemp's 0600).
                 self.assertEqual((pathlib.Path(tmp) / name).stat().st_mode & 0o777, 0o644)
         self.assertEqual(digests[0], digests[1])
+
+    def test_zip_records_the_installed_renderer(self):
+        import subprocess
+        with tempfile.TemporaryDirectory() as tmp:
+            out = pathlib.Path(tmp) / "a.zip"
+            subprocess.run([sys.executable, str(REPO / "blender_addon" / "build_zip.py"), "--out", str(out),
+                            "--renderer", "/opt/x/bin/sonar-render"], check=True, capture_output=True)
+            with zipfile.ZipFile(out) as z:
+                self.assertEqual(json.loads(z.read("sonar_sim/installed.json")), {"sonar_render": "/opt/x/bin/sonar-render"})
 
 
 if __name__ == "__main__":

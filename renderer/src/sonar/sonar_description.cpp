@@ -415,7 +415,17 @@ nlohmann::json to_json(const SonarDescription& d) {
 
 std::string preset_directory() {
   const char* env = std::getenv("SONAR_PRESET_DIR");
-  return env && *env ? std::string(env) : std::string(SONAR_PRESET_DIR);
+  if (env && *env) return env;
+#ifdef SONAR_INSTALLED_PRESET_DIR
+  // An installed program: the presets installed beside it (any prefix).
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path() / SONAR_INSTALLED_PRESET_DIR;
+    if (std::filesystem::is_directory(installed, ec)) return installed.lexically_normal().string();
+  }
+#endif
+  return SONAR_PRESET_DIR;
 }
 
 std::vector<std::string> list_presets() {

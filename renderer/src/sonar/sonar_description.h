@@ -95,7 +95,10 @@ nlohmann::json to_json(const SonarDescription& d);
 // (e.g. "didson300") or a path to a JSON file (anything containing '/' or
 // ending in ".json"). An unknown id is an InputError listing the ids there are.
 std::vector<std::string> list_presets();                 // ids, sorted
-std::string preset_directory();                          // $SONAR_PRESET_DIR if set and not empty, else compiled-in path
+// $SONAR_PRESET_DIR if set and not empty, else the installed presets (the
+// program's folder/../share/sonarsim/presets) when there are, else the
+// source tree's (a program run from its build folder).
+std::string preset_directory();
 SonarDescription resolve_sonar(const std::string& name_or_path);
 
 // Validate a description built in code (the same checks as parsing).
