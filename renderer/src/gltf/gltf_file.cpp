@@ -152,6 +152,25 @@ std::int64_t size_on_disk(const std::filesystem::path& p) {
   return ec ? -1 : static_cast<std::int64_t>(size);
 }
 
+// tinygltf 2.9 (Debian 13) asks for a file's size before reading it, and
+// takes file system callbacks only with that one set too; 2.5 (Debian 12)
+// has no such member. A size it cannot get is left to the read, which then
+// reports the file as it does with 2.5.
+bool size_or_zero(std::size_t* out, std::string* /*err*/, const std::string& path, void*) {
+  const std::int64_t size = size_on_disk(path);
+  *out = size < 0 ? 0 : static_cast<std::size_t>(size);
+  return true;
+}
+template <typename Callbacks>
+auto with_file_size(Callbacks c, int) -> decltype((void)(c.GetFileSizeInBytes = &size_or_zero), Callbacks()) {
+  c.GetFileSizeInBytes = &size_or_zero;
+  return c;
+}
+template <typename Callbacks>
+Callbacks with_file_size(Callbacks c, long) {
+  return c;
+}
+
 std::int64_t base64_payload_size(const std::string& uri) {
   const auto comma = uri.find(',');
   if (comma == std::string::npos) return -1;
@@ -238,8 +257,13 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(&keep_encoded_bytes, nullptr);
   std::unordered_set<std::string> image_files;
-  parser.SetFsCallbacks({&file_exists, &tinygltf::ExpandFilePath, &read_unless_image, &tinygltf::WriteWholeFile,
-                         &image_files});
+  tinygltf::FsCallbacks callbacks{};
+  callbacks.FileExists = &file_exists;
+  callbacks.ExpandFilePath = &tinygltf::ExpandFilePath;
+  callbacks.ReadWholeFile = &read_unless_image;
+  callbacks.WriteWholeFile = &tinygltf::WriteWholeFile;
+  callbacks.user_data = &image_files;
+  parser.SetFsCallbacks(with_file_size(callbacks, 0));
   tinygltf::Model model;
   {
     // The file's bytes are dropped as soon as tinygltf has its own copy.
