@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Installs every dependency of the project from Debian 12's archive.
+# Installs every dependency of the project from the Debian archive: Debian 12
+# ("bookworm", Embree 3, Blender 3.4) and Debian 13 ("trixie", Embree 4,
+# Blender 4.3) name the packages alike.
 # Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config file
   libembree-dev libtinygltf-dev libstb-dev nlohmann-json3-dev
   libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
   libcli11-dev libcsv-dev libtbb-dev libpng-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
@@ -13,6 +15,11 @@ packages=(
 )
 if [ "${SONAR_SKIP_BLENDER:-0}" != 1 ]; then
   packages+=(blender gimp-data-extras fonts-dejavu-core)
+fi
+# What only the tests need (scripts/test.sh sets SONAR_TEST_PACKAGES=1):
+# debootstrap, for the Debian 13 root of scripts/test_debian13.sh.
+if [ "${SONAR_TEST_PACKAGES:-0}" = 1 ]; then
+  packages+=(debootstrap)
 fi
 
 missing=()

@@ -4,7 +4,7 @@
 # UndefinedBehaviorSanitizer (set SONAR_SKIP_SANITIZERS=1 to skip that pass).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+SONAR_TEST_PACKAGES=1 scripts/setup.sh
 scripts/build.sh -DSONAR_BUILD_TESTS=ON
 ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
 
