@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs scripts/test.sh (every test) on Debian 13 ("trixie"), in a root made
-# with debootstrap from this machine's Debian mirror. Extra arguments go to
+# Runs scripts/test.sh (every test, without the sanitizer pass, which the
+# host's run does) on Debian 13 ("trixie"), in a root made with debootstrap
+# from this machine's Debian mirror. Extra arguments go to
 # ctest, as with scripts/test.sh. Needs root (debootstrap, chroot, mounts).
 #
 # The root holds the base system and the project's packages (scripts/setup.sh
@@ -85,7 +86,10 @@ git ls-files -z --cached --others --exclude-standard | tar --null --ignore-faile
   tar -xf - -C "$root$work"
 start=$SECONDS
 status=0
-in_root "$root" /bin/bash -c 'cd "$1" && shift && scripts/test.sh "$@"' bash "$work" "$@" || status=$?
+# The sanitizer pass runs on the host (scripts/test.sh): it checks the
+# project's code, not the platform, and would double this run's time.
+in_root "$root" /usr/bin/env SONAR_SKIP_SANITIZERS=1 /bin/bash -c 'cd "$1" && shift && scripts/test.sh "$@"' bash \
+  "$work" "$@" || status=$?
 echo "test_debian13.sh: Debian $suite build and tests in $((SECONDS - start)) s (exit $status)"
 [ $status = 0 ] || exit $status
 
