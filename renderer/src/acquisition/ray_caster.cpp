@@ -44,6 +44,7 @@ constexpr std::size_t kPacketsPerTile = 16;
 // Shading data of one mesh, laid out for the hit loop.
 struct MeshShading {
   const Mesh* mesh = nullptr;
+  std::uint32_t scene_index = 0;        // the mesh's index in Scene::meshes (its surface_id)
   const Material* material = nullptr;   // null: reflectivity 1, no textures
   const TextureSampler* base_color = nullptr;  // null: untextured (no sampling)
   const TextureSampler* normal_map = nullptr;
@@ -202,6 +203,7 @@ struct RayCaster::Impl {
       if (shading.size() <= id) shading.resize(id + 1);
       MeshShading& sh = shading[id];
       sh.mesh = &m;
+      sh.scene_index = static_cast<std::uint32_t>(mesh_index);
       sh.smooth = has_smooth_normals(m);
       if (m.material >= 0 && static_cast<std::size_t>(m.material) < scene.materials.size()) {
         const Material& mat = scene.materials[static_cast<std::size_t>(m.material)];
@@ -604,7 +606,7 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
             if (footprint_layers) out.reflectivity_map[i] = -1;
           }
         }
-        if (request.surface_id) out.surface_id[i] = hit.geomID[k];
+        if (request.surface_id) out.surface_id[i] = sh.scene_index;
         if (!need_normal) continue;
         if (!request.normal && !sh.smooth && !sh.normal_map) {
           out.incidence[i] = incidence[k];

@@ -13,7 +13,7 @@ struct LayerRequest {
   bool reflectivity = true;   // C
   bool incidence = true;      // L
   bool normal = false;        // geometric unit normal in the body frame, facing the sonar
-  bool surface_id = false;    // geometry id of the hit (to tell surfaces apart)
+  bool surface_id = false;    // which scene mesh was hit (to tell surfaces apart)
   // Where each hit is in its reflectivity texture and how the texture
   // coordinate moves with the ray's elevation and azimuth, for image
   // formation to filter the texture over each range bin's footprint. The
@@ -36,6 +36,8 @@ struct RayLayers {
   std::vector<float> reflectivity;      // C in [0, 1] (red of the base colour)
   std::vector<float> incidence;         // L = |cos(angle between ray and shading normal)|
   std::vector<Imath::V3f> normal;       // body frame
+  // The hit mesh's index in Scene::meshes (0 where nothing was hit): the same
+  // whatever meshes a run leaves out of the ray caster.
   std::vector<std::uint32_t> surface_id;
   // texture_footprint: per ray the index of its material's ReflectivityMap
   // (-1: untextured or no hit), its texture coordinate and the derivatives

@@ -129,6 +129,8 @@ Mesh build_mesh(const Context& ctx, const MeshInstance& instance, int primitive,
 
   Mesh mesh;
   mesh.name = element("nodes", instance.node) + " '" + node.name + "' / " + user;
+  mesh.node = instance.node;
+  mesh.node_name = node.name;
 
   const int position_accessor = attribute(p, "POSITION");
   if (position_accessor == -1) ctx.fail(user + ".attributes", "no POSITION attribute");

@@ -87,7 +87,8 @@ void add_ray_layers(const RayLayers& rays, const std::vector<float>& hit_as_floa
   part.describe("sonar:channels",
                 "range: sonar to hit, 0 if no hit; hit: 1 where the ray hit; reflectivity: C in [0,1]; "
                 "incidence: |cos| between ray and shading normal; normal: unit geometric normal in "
-                "the sonar body frame (x forward, y port, z up); surface_id: geometry id");
+                "the sonar body frame (x forward, y port, z up); surface_id: the object hit, 1 + its glTF "
+                "node index (manifest.json: surface_ids), 0 if none");
 }
 
 class ExrWriter final : public LayerWriter {

@@ -43,6 +43,8 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
       image_writer_(make_png_writer(outputs.png_compression)),
       layer_writer_(outputs.layers ? make_exr_writer() : nullptr) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
+  if (outputs_.layers)
+    for (const Mesh& m : scene.meshes) object_ids_.push_back(surface_id_of(m));
   if (outputs_.fan)
     fan_ = std::make_unique<FanMapping>(sonar_.range_bins, sonar_.beams, sonar_, outputs_.fan_height);
 }
@@ -59,6 +61,11 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
     form_image(pattern_, b.rays, sonar_, b.intensity, maps());
   }
   apply_noise(b.intensity, sonar_, pose.frame, b.final_image);
+  // Image formation told surfaces apart by scene mesh; the layer file names
+  // the object (glTF node) each ray hit.
+  if (layer_writer_)
+    for (std::size_t i = 0; i < b.rays.surface_id.size(); ++i)
+      b.rays.surface_id[i] = b.rays.hit[i] ? object_ids_[b.rays.surface_id[i]] : 0u;
   b.polar.width = b.final_image.cols;
   b.polar.height = b.final_image.rows;
   b.polar.pixels.assign(b.final_image.pixels.begin(), b.final_image.pixels.end());

@@ -27,7 +27,7 @@ struct FrameOutputs {
 
 // Per-thread working memory, reused from frame to frame.
 struct FrameBuffers {
-  RayLayers rays;
+  RayLayers rays;  // when layers are written, render() leaves in surface_id the object ids (surface_id_of)
   EdgeRefinement refinement;  // footprint scheme with edge_subdivisions > 1
   IntensityImage intensity;
   FinalImage final_image;
@@ -69,6 +69,7 @@ class FrameRenderer {
   FrameOutputs outputs_;
   RayPattern pattern_;
   std::vector<char> cast_meshes_;  // empty: every mesh
+  std::vector<std::uint32_t> object_ids_;  // per scene mesh: the surface_id the layer file gives its hits
   RayCaster caster_;
   LayerRequest request_;  // after caster_: it depends on the cast scene's textures
   bool refine_edges_;

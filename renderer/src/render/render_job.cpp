@@ -9,6 +9,7 @@
 #include <chrono>
 #include <charconv>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <sstream>
 
@@ -56,6 +57,17 @@ void check_run_file(const fs::path& path, const std::string& bytes, bool overwri
   if (overwrite || !fs::exists(path)) return;
   if (read_file(path) != bytes)
     throw OutputError(path.string() + ": exists with other content (pass --overwrite to replace it)");
+}
+
+// What the layers' surface_id values stand for: one entry per object (glTF
+// node) of the scene, by id, whatever meshes the run cast.
+nlohmann::json surface_ids(const Scene& scene) {
+  std::map<std::uint32_t, const Mesh*> objects;
+  for (const Mesh& m : scene.meshes)
+    if (surface_id_of(m) != 0) objects.emplace(surface_id_of(m), &m);
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& [id, m] : objects) list.push_back({{"id", id}, {"node", m->node}, {"name", m->node_name}});
+  return list;
 }
 
 }  // namespace
@@ -158,6 +170,7 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
     manifest["layers"] = {
         {"rays", {{"size", {renderer.pattern().rows, renderer.pattern().columns()}}, {"channels", channels}}},
         {"image", {{"size", {sonar.range_bins, sonar.beams}}, {"channels", {"intensity", "final"}}}}};
+    if (req.surface_id) manifest["surface_ids"] = surface_ids(scene);
   }
   nlohmann::json frames = nlohmann::json::array();
   for (const Pose* p : selected) {

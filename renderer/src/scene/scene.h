@@ -58,7 +58,18 @@ struct Mesh {
   // filled (others are empty vectors); KHR_texture_transform is already applied.
   std::vector<std::vector<Imath::V2f>> texcoords;
   int material = -1;                        // index into Scene::materials, -1 = default (reflectivity 1)
+  // The object it belongs to: the glTF node that places it (its index among
+  // the file's nodes, the same whatever a run casts) and that node's name.
+  // -1 for meshes that no node placed (scenes built in code).
+  int node = -1;
+  std::string node_name;
 };
+
+// The id the layers give hits on `mesh` (surface_id): 1 + its glTF node
+// index, 0 for meshes of no node (and, in the layers, for rays that hit nothing).
+inline std::uint32_t surface_id_of(const Mesh& mesh) {
+  return mesh.node >= 0 ? static_cast<std::uint32_t>(mesh.node) + 1u : 0u;
+}
 
 // Only what the meshes use: materials no mesh refers to, and textures no such
 // material samples, are left out (and their images never decoded).

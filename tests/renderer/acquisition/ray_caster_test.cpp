@@ -123,6 +123,39 @@ TEST(RayCaster, BoxShadowsTheSeabedBehindIt) {
   EXPECT_GT(shadowed_seabed, 100);  // the seabed behind the box is not seen
 }
 
+// The surface_id layer is the hit mesh's index in the scene: leaving a mesh
+// out of the caster (beyond a run's reach) renumbers Embree's geometries but
+// not the layer.
+TEST(RayCaster, SurfaceIdsAreSceneIndicesWhateverIsCast) {
+  Scene scene;
+  scene.meshes.push_back(quad(V3d(100, 0, 0), V3d(0, 1, 0), V3d(0, 0, 1), 1.0));  // out of reach
+  scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 100.0));
+  scene.meshes.push_back(box(V3d(2.0, -0.4, 0.0), V3d(2.5, 0.4, 0.6)));
+  const std::vector<char> cast = {0, 1, 1};
+  const RayCaster all(scene), some(scene, &cast);
+  ASSERT_EQ(some.meshes_cast(), 2u);
+  const RayPattern pattern = grid_pattern(64, 96, 40 * kDeg, 20 * kDeg);
+  const Pose pose = pose_at(V3d(0, 0, 1.0), 20 * kDeg);
+  LayerRequest req;
+  req.surface_id = true;
+  RayLayers a, b;
+  all.cast(pose, pattern, req, a);
+  some.cast(pose, pattern, req, b);
+  EXPECT_EQ(a.surface_id, b.surface_id);
+  int seabed = 0, on_box = 0;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    if (!b.hit[i]) continue;
+    if (b.surface_id[i] == 1u)
+      ++seabed;
+    else if (b.surface_id[i] == 2u)
+      ++on_box;
+    else
+      ADD_FAILURE() << "ray " << i << " hit surface " << b.surface_id[i];
+  }
+  EXPECT_GT(seabed, 100);
+  EXPECT_GT(on_box, 100);
+}
+
 // Every set of Embree kernels the CPU has, capped to it, gives the closed
 // form: a tilted seabed with a box standing on it (ranges, incidences and the
 // box's shadow), so that --embree-isa never trades correctness for

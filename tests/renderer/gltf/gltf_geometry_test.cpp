@@ -78,6 +78,10 @@ TEST(GltfGeometry, ParentTrsTimesChildMatrix) {
   // (0,0,1) -> (1,0,1) -> (2,0,2) -> (2,0,-2) -> (12,0,-2) -> (12, 2, 0)
   expect_near(s.meshes[0].positions[2], {12, 2, 0});
   EXPECT_EQ(s.meshes[0].name, "nodes[0] 'child' / meshes[0].primitives[0]");
+  // The object is the node that carries the mesh, not its parent.
+  EXPECT_EQ(s.meshes[0].node, 0);
+  EXPECT_EQ(s.meshes[0].node_name, "child");
+  EXPECT_EQ(surface_id_of(s.meshes[0]), 1u);
 }
 
 TEST(GltfGeometry, NonUniformScaleTransformsNormalsByInverseTranspose) {
@@ -200,6 +204,9 @@ TEST(GltfGeometry, InstancedMeshGivesOneMeshPerNode) {
   EXPECT_EQ(s.meshes[0].positions[1], Imath::V3d(1, 0, 0));
   EXPECT_EQ(s.meshes[1].positions[1], Imath::V3d(6, 0, 0));
   EXPECT_EQ(s.meshes[1].name, "nodes[1] '' / meshes[0].primitives[0]");
+  // Two objects, though one mesh.
+  EXPECT_EQ(surface_id_of(s.meshes[0]), 1u);
+  EXPECT_EQ(surface_id_of(s.meshes[1]), 2u);
 }
 
 TEST(GltfGeometry, SceneSelection) {

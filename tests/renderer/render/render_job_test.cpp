@@ -7,7 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <tuple>
+
+#include <OpenImageIO/imageio.h>
 
 #include <nlohmann/json.hpp>
 
@@ -99,18 +103,41 @@ Trajectory line_trajectory(int frames) {
 
 Scene seabed_with_box() {
   Scene scene;
+  // First in the scene, so that leaving it out would renumber the others:
+  // 8.775 m from frames 0-2 of line_trajectory, 8.725 m from frame 3, so
+  // within footprint's reach (Rmax + half the window = 8.75 m) of frames 3-7 only.
+  scene.meshes.push_back(test::box(V3d(7.875, -0.1, 1.4), V3d(8.075, 0.1, 1.6)));
   scene.meshes.push_back(test::quad(V3d(2, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 20.0));
   scene.meshes.push_back(test::box(V3d(2.0, -0.3, 0.0), V3d(2.4, 0.3, 0.3)));
   // Out of reach (Rmax = 6 m) of frames 0-2 of line_trajectory, within reach of the last ones.
   scene.meshes.push_back(test::box(V3d(5.3, -0.1, 1.4), V3d(5.5, 0.1, 1.6)));
+  // Objects as a glTF file would number them (not in mesh order): surface_id = 1 + node.
+  const std::pair<int, const char*> nodes[] = {{4, "early"}, {7, "seabed"}, {2, "box"}, {9, "far"}};
+  for (std::size_t i = 0; i < scene.meshes.size(); ++i)
+    std::tie(scene.meshes[i].node, scene.meshes[i].node_name) = nodes[i];
   return scene;
+}
+
+// The rays part's surface_id and hit channels of a layer file.
+void read_surface_ids(const fs::path& exr, std::vector<std::uint32_t>& ids, std::vector<float>& hit) {
+  auto in = OIIO::ImageInput::open(exr.string());
+  ASSERT_TRUE(in) << exr;
+  const OIIO::ImageSpec& spec = in->spec();
+  ASSERT_EQ(spec.get_string_attribute("name"), "rays");
+  const int id = spec.channelindex("surface_id"), h = spec.channelindex("hit");
+  ASSERT_NE(id, -1);
+  ASSERT_NE(h, -1);
+  ids.resize(static_cast<std::size_t>(spec.width) * spec.height);
+  hit.resize(ids.size());
+  ASSERT_TRUE(in->read_image(0, 0, id, id + 1, OIIO::TypeDesc::UINT32, ids.data()));
+  ASSERT_TRUE(in->read_image(0, 0, h, h + 1, OIIO::TypeDesc::FLOAT, hit.data()));
 }
 
 void expect_same_files(const fs::path& a, const fs::path& b, const std::vector<std::string>& names) {
   for (const auto& n : names) {
     ASSERT_TRUE(fs::exists(a / n)) << a / n;
     ASSERT_TRUE(fs::exists(b / n)) << b / n;
-    EXPECT_EQ(bytes_of(a / n), bytes_of(b / n)) << n;
+    EXPECT_TRUE(bytes_of(a / n) == bytes_of(b / n)) << n << " differs";  // not the bytes themselves
   }
 }
 
@@ -157,6 +184,28 @@ TEST_P(RenderJobBytes, SameWithOneOrTwoThreadsAndSplitRanges) {
   if (GetParam() == ElevationScheme::Paper) {  // footprint casts past Rmax (half a window): it keeps the box
     EXPECT_EQ(within(split / "manifest_frames_0-3.json"), 2);
     EXPECT_EQ(within(split / "manifest_frames_3-100.json"), 3);
+  } else {  // ... and the first box for frames 3-7 only; its EXRs carry surface ids
+    EXPECT_EQ(within(split / "manifest_frames_0-3.json"), 3);
+    EXPECT_EQ(within(split / "manifest_frames_3-100.json"), 4);
+    // The ids are the objects' (1 + node), listed in every manifest alike.
+    const nlohmann::json expected = nlohmann::json::parse(R"([{"id": 3, "node": 2, "name": "box"},
+        {"id": 5, "node": 4, "name": "early"}, {"id": 8, "node": 7, "name": "seabed"},
+        {"id": 10, "node": 9, "name": "far"}])");
+    for (const fs::path& m : {one / "manifest.json", split / "manifest_frames_0-3.json", split / "manifest_frames_3-100.json"})
+      EXPECT_EQ(nlohmann::json::parse(bytes_of(m))["surface_ids"], expected) << m;
+    std::vector<std::uint32_t> ids;
+    std::vector<float> hit;
+    read_surface_ids(one / frame_file_names(0, s.outputs).layers, ids, hit);
+    std::map<std::uint32_t, int> count;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      EXPECT_EQ(ids[i] != 0, hit[i] == 1.0f) << "ray " << i;
+      ++count[ids[i]];
+    }
+    EXPECT_GT(count[8], 100);  // the seabed
+    EXPECT_GT(count[3], 10);   // the box standing on it
+    // Pitched 30 deg down at 1.5 m, the fan's least depression (23 deg) meets the seabed at 3.8 m:
+    // every ray hits it or the box, nothing else (the first box is out of sight).
+    EXPECT_EQ(count.size(), 2u);
   }
   // Frames differ from one another (the noise is seeded per frame).
   EXPECT_NE(bytes_of(one / "frame_000000.png"), bytes_of(one / "frame_000001.png"));
