@@ -10,6 +10,7 @@ packages=(
   libcli11-dev libcsv-dev libtbb-dev libpng-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev
   python3 python3-numpy python3-matplotlib python3-pil python3-openimageio
+  python3-pip python3-setuptools python3-wheel python3-venv
 )
 if [ "${SONAR_SKIP_BLENDER:-0}" != 1 ]; then
   packages+=(blender gimp-data-extras fonts-dejavu-core)

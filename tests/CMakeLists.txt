@@ -38,7 +38,7 @@ if(_registration_tests AND TARGET sonar_registration)
 endif()
 
 # Python and Blender suites register themselves in their own folders.
-foreach(_sub textures addon pipelines)
+foreach(_sub textures python addon pipelines)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_sub}/CMakeLists.txt")
     add_subdirectory(${_sub})
   endif()

@@ -1,0 +1,22 @@
+"""sonarsim: read the datasets sonar-render writes, and the geometry of their images.
+
+    import sonarsim
+    ds = sonarsim.Dataset("out/run", layers=True)
+    sample = ds[0]                                   # frame, time_s, pose, polar, fan, layers
+    r, theta = ds.geometry.pixel_to_polar(100, 48)   # range (m) and azimuth (rad) of a pixel
+    world = ds.geometry.pixel_to_world(100, 48, 0.05, sample.pose)   # at elevation 0.05 rad
+
+Needs numpy and Pillow; EXR layers need OpenImageIO's Python module; the
+PyTorch adapter (Dataset.torch()) needs PyTorch. Conventions are the
+renderer's (README, Conventions).
+"""
+from .dataset import Dataset, Frame
+from .errors import DatasetError
+from .fan import FanGeometry
+from .images import read_exr, read_png
+from .poses import Pose, quaternion_matrix, read_pose_csv
+from .sonar import SonarGeometry, direction, read_sonar_json
+
+__version__ = "0.1.0"
+__all__ = ["Dataset", "DatasetError", "FanGeometry", "Frame", "Pose", "SonarGeometry", "direction",
+           "quaternion_matrix", "read_exr", "read_png", "read_pose_csv", "read_sonar_json"]
