@@ -18,10 +18,11 @@ import time
 HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "python"))
 sys.path.insert(0, str(HERE))
 
+import sonarsim  # noqa: E402
 from blender_addon.core import SonarError, renderer_cli  # noqa: E402
-from blender_addon.core.poses import read_pose_csv  # noqa: E402
 from paper_datasets import NOISE_SEED_MAX, SEABED_TEXTURES, TRAJECTORIES, noise_seed, range_window  # noqa: E402
 # The README's demo: trajectory 2 over the Gaussian seabed, all 300 frames (well under a minute on 2 cores).
 DEMO = {"texture": "gaussian", "trajectory": "xy", "out": REPO / "out" / "demo"}
@@ -116,7 +117,7 @@ def build_dataset(args, log=print, exported=False):
             f"noise seed {args.noise_seed}) in Blender...")
         export_with_blender(args, export_dir)
     export_done = time.monotonic()
-    frames = [p.frame for p in read_pose_csv(export_dir / "poses.csv")]
+    frames = [p.frame for p in sonarsim.read_pose_csv(export_dir / "poses.csv")]
     window = (frames[0], frames[0] + args.limit) if args.limit else None
     extra = [flag for flag, on in (("--overwrite", args.overwrite), ("--exr", args.exr), ("--fan", args.fan)) if on]
     if args.threads:
@@ -132,7 +133,7 @@ def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
         count, _seconds = build_dataset(args)
-    except SonarError as error:
+    except (SonarError, sonarsim.DatasetError) as error:
         print(f"make_dataset: {error}", file=sys.stderr)
         return 1
     images_dir = args.out / "images"

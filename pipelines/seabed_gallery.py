@@ -21,13 +21,13 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parent
-for _path in (REPO, HERE):
+for _path in (REPO, REPO / "python", HERE):
     if str(_path) not in sys.path:
         sys.path.insert(0, str(_path))
 
 import seabed_stats  # noqa: E402
+import sonarsim  # noqa: E402
 from blender_addon.core import SonarError, textures_choice  # noqa: E402
-from blender_addon.core.poses import quat_rotate, read_pose_csv  # noqa: E402
 from paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES  # noqa: E402
 
 FONT = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"  # Debian: fonts-dejavu-core
@@ -48,9 +48,10 @@ def render(texture, args, out):
 
 def texture_scale(dataset):
     """(texture scale at the first pose, noise seed) of a rendered dataset, from what it exported."""
-    sonar = json.loads((dataset / "images" / "sonar.json").read_text())
-    first = read_pose_csv(dataset / "export" / "poses.csv")[0]
-    scale = textures_choice.SeabedScale.at_pose(sonar, first.position, quat_rotate(first.orientation, (1, 0, 0)))
+    sonar = sonarsim.read_sonar_json(dataset / "images" / "sonar.json")
+    first = sonarsim.read_pose_csv(dataset / "export" / "poses.csv")[0]
+    boresight = tuple(first.rotation()[:, 0])  # body x in the world
+    scale = textures_choice.SeabedScale.at_pose(sonar, first.position, boresight)
     return scale, sonar["seed"]
 
 

@@ -33,6 +33,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
+import sonarsim  # noqa: E402
+
 FRAME_PNG = re.compile(r"^frame_(\d+)\.png$")
 DEFAULT_MARGIN = 4
 
@@ -72,26 +75,11 @@ def read_png(path):
 
 
 def read_exr_rays(path):
-    """{channel: H x W float array} of the EXR's 'rays' part (OpenImageIO)."""
-    import OpenImageIO as oiio  # Debian: python3-openimageio
-
-    image = oiio.ImageInput.open(str(path))
-    if image is None:
-        raise ValueError(f"{path}: cannot read: {oiio.geterror()}")
-    try:
-        part = 0
-        while image.seek_subimage(part, 0):
-            spec = image.spec()
-            if spec.getattribute("name") == "rays":
-                pixels = image.read_image(format="float")
-                if pixels is None:
-                    raise ValueError(f"{path}: cannot read the rays part: {image.geterror()}")
-                pixels = np.asarray(pixels).reshape(spec.height, spec.width, spec.nchannels)
-                return {name: pixels[:, :, k] for k, name in enumerate(spec.channelnames)}
-            part += 1
-    finally:
-        image.close()
-    raise ValueError(f"{path}: no 'rays' part (not a sonar-render EXR)")
+    """{channel: H x W array} of the EXR's 'rays' part."""
+    parts = sonarsim.read_exr(path)
+    if "rays" not in parts:
+        raise ValueError(f"{path}: no 'rays' part (not a sonar-render EXR)")
+    return parts["rays"]
 
 
 def band_from_rays(rays, sonar, margin=DEFAULT_MARGIN):
@@ -155,7 +143,7 @@ def dataset_statistics(folder, rows=None, frames=None, margin=DEFAULT_MARGIN):
         sonar_path = folder / "sonar.json"
         if not sonar_path.is_file():
             raise ValueError(f"{folder}: no sonar.json: give --rows")
-        sonar = json.loads(sonar_path.read_text())
+        sonar = sonarsim.read_sonar_json(sonar_path)
         bands = []
         for n in files:
             exr = folder / f"layers_{n:06d}.exr"

@@ -9,12 +9,15 @@ renderer reads the file.
 import csv
 from dataclasses import dataclass
 import math
+import sys
 
 import numpy as np
 
 from .errors import DatasetError
 
 COLUMNS = ("frame", "time_s", "x", "y", "z", "qw", "qx", "qy", "qz")
+MIN_QUATERNION_NORM = 1e-12
+UNIT_NORM_TOLERANCE = 4 * sys.float_info.epsilon
 
 
 @dataclass(frozen=True)
@@ -72,8 +75,11 @@ def read_pose_csv(path):
                 values = {c: _number(path, line, c, (row[c] or "").strip(), c == "frame") for c in COLUMNS}
                 q = tuple(values[c] for c in ("qw", "qx", "qy", "qz"))
                 norm = math.sqrt(sum(c * c for c in q))
-                if not norm > 0:
-                    raise DatasetError(path, f"line {line}, column qw", "the quaternion is zero")
+                if not norm >= MIN_QUATERNION_NORM:
+                    raise DatasetError(path, f"line {line}, column qw", f"the quaternion has norm {norm:.3g}, "
+                                                                        "too close to zero to give an orientation")
+                if abs(norm - 1.0) <= UNIT_NORM_TOLERANCE:
+                    norm = 1.0  # unit to rounding: kept bit for bit, as the renderer keeps it
                 if poses and values["frame"] <= poses[-1].frame:
                     raise DatasetError(path, f"line {line}, column frame",
                                        f"frame {values['frame']} does not follow frame {poses[-1].frame}")

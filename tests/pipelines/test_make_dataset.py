@@ -10,8 +10,9 @@ import unittest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "pipelines"))
+sys.path.insert(0, str(REPO / "python"))
 
-from blender_addon.core.poses import read_pose_csv  # noqa: E402
+from sonarsim import read_pose_csv  # noqa: E402
 
 SCRIPT = REPO / "pipelines" / "make_dataset.py"
 

@@ -105,7 +105,8 @@ class KnownStatisticsTest(unittest.TestCase):
 
 
 class BandFromRaysTest(unittest.TestCase):
-    SONAR = {"range_bins": 100, "range_min_m": 0.0, "range_max_m": 10.0, "beams": 3, "azimuth_samples": 1}
+    SONAR = {"range_bins": 100, "range_min_m": 0.0, "range_max_m": 10.0, "beams": 3, "azimuth_samples": 1,
+             "azimuth_aperture_deg": 30.0, "elevation_aperture_deg": 14.0, "rays_per_beam": 6, "seed": 1}
 
     def rays(self):
         # 6 elevation rays (rows) x 3 beams: the top ray hits an object (surface 9) at 1.0 m in the first beam

@@ -115,16 +115,19 @@ class Readers(unittest.TestCase):
 
     def test_pose_csv_as_the_renderer_reads_it(self):
         path = self.write("p.csv", '\ufeffqx, frame ,time_s,x,y,z,qw,qy,qz,note\r\n'
-                                   '0,3,0.5,1,2,3,2,0,0,"a, ""quoted"" note"\r\n0,4,0.6,1,2,3,1,0,0,\r\n')
+                                   '0,3,0.5,1,2,3,2,0,0,"a, ""quoted"" note"\r\n'
+                                   '0,4,0.6,1,2,3,1.0000000000000004,0,0,\r\n')
         poses = sonarsim.read_pose_csv(path)
         self.assertEqual([p.frame for p in poses], [3, 4])
         self.assertEqual(poses[0].orientation, (1.0, 0.0, 0.0, 0.0))  # normalised
+        # Unit to rounding (norm 1 + 2 eps): kept bit for bit, as the renderer keeps it.
+        self.assertEqual(poses[1].orientation, (1.0000000000000004, 0.0, 0.0, 0.0))
         self.assertEqual(poses[0].position, (1.0, 2.0, 3.0))
 
     def test_pose_csv_errors_name_file_line_and_column(self):
         header = "frame,time_s,x,y,z,qw,qx,qy,qz\n"
         for body, message in (("0,0,0,0,0,1,abc,0,0\n", "line 2, column qx: 'abc' is not a number"),
-                              ("0,0,0,0,0,0,0,0,0\n", "line 2, column qw: the quaternion is zero"),
+                              ("0,0,0,0,0,0,0,0,0\n", "line 2, column qw: the quaternion has norm 0, too close to zero"),
                               ("1,0,0,0,0,1,0,0,0\n1,0,0,0,0,1,0,0,0\n", "line 3, column frame: frame 1 does not follow"),
                               ("1.5,0,0,0,0,1,0,0,0\n", "line 2, column frame: '1.5' is not an integer"),
                               ("0,0,0,0,nan,1,0,0,0\n", "line 2, column z: 'nan' is not finite"),
