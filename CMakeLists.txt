@@ -13,8 +13,11 @@ option(SONAR_BUILD_BENCHMARKS "Build the Google Benchmark target" ON)
 option(SONAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(SONAR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow (a NaN or out-of-range float cast to an integer) is
+  # not part of GCC's "undefined" group.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 # Nothing here reads errno after a math call or traps on floating-point
 # exceptions. Without these flags every sqrt carries a branch into libm for
@@ -28,8 +31,15 @@ endif()
 # machine that rendered them.
 add_compile_options(-fno-math-errno -fno-trapping-math -ffp-contract=off)
 
-# Every dependency is a Debian 12 package (scripts/setup.sh installs them).
-find_package(embree 3 REQUIRED)
+# Every dependency is a Debian 12 or Debian 13 package (scripts/setup.sh
+# installs them). Embree: 4 (Debian 13) or 3 (Debian 12); common/embree.h
+# covers where their APIs differ.
+find_package(embree 4 QUIET)
+if(NOT embree_FOUND)
+  find_package(embree 3 REQUIRED)
+endif()
+string(REGEX MATCH "^[0-9]+" SONAR_EMBREE_MAJOR "${embree_VERSION}")
+message(STATUS "Embree ${embree_VERSION}")
 find_package(TinyGLTF REQUIRED)
 find_package(OpenImageIO REQUIRED)
 # Debian's OpenImageIO config lists /usr/include/opencv4 even when OpenCV's
@@ -59,10 +69,16 @@ add_library(libcsv::libcsv UNKNOWN IMPORTED)
 set_target_properties(libcsv::libcsv PROPERTIES IMPORTED_LOCATION "${LIBCSV_LIBRARY}"
                                                 INTERFACE_INCLUDE_DIRECTORIES "${LIBCSV_INCLUDE_DIR}")
 
+include(GNUInstallDirs)
+# The presets: the source tree's for programs run from the build folder, the
+# installed ones (this path from the program's folder) once installed.
 set(SONAR_PRESET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/renderer/presets")
+file(RELATIVE_PATH SONAR_INSTALLED_PRESET_DIR "${CMAKE_INSTALL_FULL_BINDIR}"
+     "${CMAKE_INSTALL_FULL_DATADIR}/sonarsim/presets")
 
 add_subdirectory(renderer)
 add_subdirectory(registration)
+include(cmake/install.cmake)
 
 if(SONAR_BUILD_TESTS)
   enable_testing()

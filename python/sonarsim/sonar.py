@@ -54,6 +54,9 @@ def check_sonar(data, source):
         raise DatasetError(source, "field range_min_m", f"must be in [0, range_max_m), got {data['range_min_m']}")
     if data.get("azimuth_samples", 1) < 1:
         raise DatasetError(source, "field azimuth_samples", f"must be at least 1, got {data['azimuth_samples']}")
+    if data.get("beam_bearings_deg"):
+        raise DatasetError(source, "field beam_bearings_deg", "unequally spaced beams are not supported by this "
+                                                               "version of sonarsim (equal beams only)")
     scheme = data.get("elevation_scheme", "paper")
     if scheme not in SCHEMES:
         raise DatasetError(source, "field elevation_scheme", f"one of {', '.join(SCHEMES)}, got {json.dumps(scheme)}")

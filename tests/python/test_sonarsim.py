@@ -139,7 +139,8 @@ class Readers(unittest.TestCase):
         for change, message in (({"beams": 0}, "field beams: must be positive"),
                                 ({"beams": 2.5}, "field beams: an integer is needed, got 2.5"),
                                 ({"range_min_m": 7.0}, "field range_min_m: must be in [0, range_max_m)"),
-                                ({"elevation_scheme": "magic"}, "field elevation_scheme: one of paper")):
+                                ({"elevation_scheme": "magic"}, "field elevation_scheme: one of paper"),
+                                ({"beam_bearings_deg": [-1.0, 1.0]}, "field beam_bearings_deg: unequally spaced")):
             self.expect_error(sonarsim.read_sonar_json, "sonar.json", json.dumps(dict(SONAR, **change)), message)
         self.expect_error(sonarsim.read_sonar_json, "sonar.json", '{"beams": ', "line 1: not JSON")
 

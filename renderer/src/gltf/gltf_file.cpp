@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/input_file.h"
+#include "common/json_depth.h"
 #include "gltf/gltf_context.h"
 #include "gltf/gltf_data_uris.h"
 
@@ -22,9 +24,14 @@ namespace sonar::gltf {
 namespace {
 
 std::vector<unsigned char> read_whole_file(const std::string& path) {
+  const std::string irregular = irregular_file_reason(path);
+  if (!irregular.empty()) throw InputError(path, "", irregular + ", not a scene file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path, "", std::string("cannot open the scene file: ") + std::strerror(errno));
   const std::streamoff size = in.tellg();
+  // tinygltf takes sizes in 32 bits: refused before the file is read.
+  if (size > static_cast<std::streamoff>(std::numeric_limits<std::uint32_t>::max()))
+    throw InputError(path, "", "scene files of 4 GiB and more are not supported");
   std::vector<unsigned char> bytes(static_cast<std::size_t>(size > 0 ? size : 0));
   in.seekg(0);
   if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), size))
@@ -131,17 +138,79 @@ std::unordered_set<std::string> external_image_files(std::string_view json, cons
   return files;
 }
 
-// File callbacks for tinygltf: buffers are read; external images get a
-// one-byte stand-in, and whether a file exists is asked without opening it.
-bool file_exists(const std::string& path, void*) {
+// Where a scene's URIs may read: its folder (canonical), or anywhere.
+struct UriScope {
+  std::filesystem::path folder;  // empty: anywhere
+  bool contains(const std::filesystem::path& file) const {
+    if (folder.empty()) return true;
+    std::error_code ec;
+    const std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(file, ec), ec);
+    if (ec) return false;
+    return std::mismatch(folder.begin(), folder.end(), p.begin(), p.end()).first == folder.end();
+  }
+};
+
+UriScope uri_scope(const std::string& scene, bool allow_outside) {
+  if (allow_outside) return {};
   std::error_code ec;
-  return std::filesystem::exists(path, ec);
+  const std::filesystem::path dir = std::filesystem::path(scene).parent_path();
+  UriScope s{std::filesystem::weakly_canonical(std::filesystem::absolute(dir.empty() ? "." : dir, ec), ec)};
+  if (ec) throw InputError(scene, "", "cannot resolve the scene's folder: " + ec.message());
+  return s;
 }
 
-bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* images) {
-  if (static_cast<const std::unordered_set<std::string>*>(images)->count(path)) {
+// Every external buffer and image URI, as this loader and tinygltf decode
+// it, must name a file in scope.
+void check_uri_scope(const std::string& path, std::string_view json, const UriScope& scope) {
+  if (scope.folder.empty() || json.find("\"uri\"") == std::string_view::npos) return;
+  const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return;  // tinygltf reports it
+  for (const char* array : {"buffers", "images"}) {
+    const auto items = doc.find(array);
+    if (items == doc.end() || !items->is_array()) continue;
+    for (std::size_t i = 0; i < items->size(); ++i) {
+      const auto& item = (*items)[i];
+      if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string uri = item["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      std::string spaced = uri;
+      std::replace(spaced.begin(), spaced.end(), '+', ' ');
+      for (const std::string& u : {uri, spaced})
+        if (!scope.contains(uri_file(path, u)))
+          throw InputError(path, element(array, i) + " (" + uri + ")",
+                           "names a file outside the scene's folder " + scope.folder.string() +
+                               " (pass --allow-outside-uris to read it)");
+    }
+  }
+}
+
+// File callbacks for tinygltf: buffers are read; external images get a
+// one-byte stand-in, and whether a file exists is asked without opening it.
+// Files out of scope do not exist for tinygltf (nor does its fallback of
+// the working folder, then).
+struct FileAccess {
+  std::unordered_set<std::string> images;
+  UriScope scope;
+};
+
+bool file_exists(const std::string& path, void* access) {
+  std::error_code ec;
+  return static_cast<const FileAccess*>(access)->scope.contains(path) && std::filesystem::exists(path, ec);
+}
+
+bool read_unless_image(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* access) {
+  const FileAccess& files = *static_cast<const FileAccess*>(access);
+  if (!files.scope.contains(path)) {
+    *err = path + " is outside the scene's folder";
+    return false;
+  }
+  if (files.images.count(path)) {
     out->assign(1, 0);
     return true;
+  }
+  if (const std::string irregular = irregular_file_reason(path); !irregular.empty()) {
+    *err = path + " " + irregular;
+    return false;
   }
   return tinygltf::ReadWholeFile(out, err, path, nullptr);
 }
@@ -150,6 +219,25 @@ std::int64_t size_on_disk(const std::filesystem::path& p) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(p, ec);
   return ec ? -1 : static_cast<std::int64_t>(size);
+}
+
+// tinygltf 2.9 (Debian 13) asks for a file's size before reading it, and
+// takes file system callbacks only with that one set too; 2.5 (Debian 12)
+// has no such member. A size it cannot get is left to the read, which then
+// reports the file as it does with 2.5.
+bool size_or_zero(std::size_t* out, std::string* /*err*/, const std::string& path, void*) {
+  const std::int64_t size = size_on_disk(path);
+  *out = size < 0 ? 0 : static_cast<std::size_t>(size);
+  return true;
+}
+template <typename Callbacks>
+auto with_file_size(Callbacks c, int) -> decltype((void)(c.GetFileSizeInBytes = &size_or_zero), Callbacks()) {
+  c.GetFileSizeInBytes = &size_or_zero;
+  return c;
+}
+template <typename Callbacks>
+Callbacks with_file_size(Callbacks c, long) {
+  return c;
 }
 
 std::int64_t base64_payload_size(const std::string& uri) {
@@ -181,7 +269,7 @@ void diagnose(const std::string& path, const std::string& json_text, std::int64_
     const auto& b = (*buffers)[i];
     if (!b.is_object() || !b.contains("byteLength") || !b["byteLength"].is_number_unsigned())
       throw InputError(path, element("buffers", i), "byteLength missing or not a non-negative integer");
-    const std::int64_t declared = b["byteLength"].get<std::int64_t>();
+    const std::uint64_t declared = b["byteLength"].get<std::uint64_t>();
     std::string uri = b.contains("uri") && b["uri"].is_string() ? b["uri"].get<std::string>() : "";
     std::int64_t actual;
     std::string name = element("buffers", i);
@@ -194,13 +282,15 @@ void diagnose(const std::string& path, const std::string& json_text, std::int64_
       name += " (data URI)";
     } else {
       name += " (" + uri + ")";
+      const std::string irregular = irregular_file_reason((base / percent_decoded(uri)).string());
+      if (!irregular.empty()) throw InputError(path, name, "the buffer file " + irregular);
       actual = size_on_disk(base / percent_decoded(uri));
       if (actual < 0) throw InputError(path, name, "cannot open the buffer file");
     }
-    if (actual >= 0 && actual < declared)
+    if (actual >= 0 && static_cast<std::uint64_t>(actual) < declared)
       throw InputError(path, name, "holds " + std::to_string(actual) + " bytes but byteLength is " +
                                        std::to_string(declared) + " (truncated?)");
-    if (actual >= 0 && !uri.empty() && actual != declared)
+    if (actual >= 0 && !uri.empty() && static_cast<std::uint64_t>(actual) != declared)
       throw InputError(path, name, "holds " + std::to_string(actual) + " bytes but byteLength is " +
                                        std::to_string(declared));
   }
@@ -233,25 +323,32 @@ std::filesystem::path uri_file(const std::string& scene, const std::string& uri)
   return std::filesystem::path(scene).parent_path() / percent_decoded(uri);
 }
 
-tinygltf::Model parse_gltf_file(const std::string& path) {
+tinygltf::Model parse_gltf_file(const std::string& path, bool allow_outside) {
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(&keep_encoded_bytes, nullptr);
-  std::unordered_set<std::string> image_files;
-  parser.SetFsCallbacks({&file_exists, &tinygltf::ExpandFilePath, &read_unless_image, &tinygltf::WriteWholeFile,
-                         &image_files});
+  FileAccess access{{}, uri_scope(path, allow_outside)};
+  std::unordered_set<std::string>& image_files = access.images;
+  tinygltf::FsCallbacks callbacks{};
+  callbacks.FileExists = &file_exists;
+  callbacks.ExpandFilePath = &tinygltf::ExpandFilePath;
+  callbacks.ReadWholeFile = &read_unless_image;
+  callbacks.WriteWholeFile = &tinygltf::WriteWholeFile;
+  callbacks.user_data = &access;
+  parser.SetFsCallbacks(with_file_size(callbacks, 0));
   tinygltf::Model model;
   {
     // The file's bytes are dropped as soon as tinygltf has its own copy.
     const std::vector<unsigned char> bytes = read_whole_file(path);
     if (bytes.empty()) throw InputError(path, "", "the scene file is empty");
-    if (bytes.size() > std::numeric_limits<std::uint32_t>::max())
-      throw InputError(path, "", "scene files of 4 GiB and more are not supported");
     const unsigned size = static_cast<unsigned>(bytes.size());
     std::string err, warn;  // tinygltf's warnings are about images it could not read; whether that
                             // matters depends on whether a material uses them, decided later.
     if (has_glb_magic(bytes)) {
       const GlbChunks chunks = check_glb_layout(path, bytes);
+      const std::string_view json(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length);
+      check_json_depth(json, path, "GLB chunk 0, ");
+      check_uri_scope(path, json, access.scope);
       image_files = external_image_files(
           std::string_view(reinterpret_cast<const char*>(&bytes[chunks.json_offset]), chunks.json_length), base_dir);
       if (!parser.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), size, base_dir)) {
@@ -263,12 +360,14 @@ tinygltf::Model parse_gltf_file(const std::string& path) {
       if (std::filesystem::path(path).extension() == ".glb")
         throw InputError(path, "GLB header", "no 'glTF' magic: not a binary glTF file");
       const char* text = reinterpret_cast<const char*>(bytes.data());
+      check_json_depth(std::string_view(text, bytes.size()), path);
       EmbeddedData embedded;
       std::string rewritten;
       if (std::string_view(text, bytes.size()).find("data:") != std::string_view::npos)
         rewritten = take_data_uris(path, std::string_view(text, bytes.size()), embedded);
       const char* json = rewritten.empty() ? text : rewritten.data();
       const std::size_t json_size = rewritten.empty() ? bytes.size() : rewritten.size();
+      check_uri_scope(path, std::string_view(json, json_size), access.scope);  // data URIs taken out: a short parse
       image_files = external_image_files(std::string_view(json, json_size), base_dir);
       if (!parser.LoadASCIIFromString(&model, &err, &warn, json, static_cast<unsigned>(json_size), base_dir)) {
         diagnose(path, std::string(json, json_size), -1);
