@@ -33,6 +33,8 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
+import sonarsim  # noqa: E402
 from image_stats import frame_files, parse_range, read_exr_rays, read_png, run_command, seabed_hits  # noqa: E402,F401
 
 DEFAULT_MARGIN = 4
@@ -89,7 +91,7 @@ def dataset_statistics(folder, rows=None, frames=None, margin=DEFAULT_MARGIN):
         sonar_path = folder / "sonar.json"
         if not sonar_path.is_file():
             raise ValueError(f"{folder}: no sonar.json: give --rows")
-        sonar = json.loads(sonar_path.read_text())
+        sonar = sonarsim.read_sonar_json(sonar_path)
         bands = []
         for n in files:
             exr = folder / f"layers_{n:06d}.exr"
