@@ -2,7 +2,8 @@
 # Runs scripts/test.sh (every test, without the sanitizer pass, which the
 # host's run does) on Debian 13 ("trixie"), in a root made with debootstrap
 # from this machine's Debian mirror. Extra arguments go to
-# ctest, as with scripts/test.sh. Needs root (debootstrap, chroot, mounts).
+# ctest, as with scripts/test.sh. Needs root (debootstrap, chroot, mounts): run
+# as another user, it runs itself again with sudo.
 #
 # The root holds the base system and the project's packages (scripts/setup.sh
 # run inside it). It is kept in $SONAR_ROOTS (default /var/tmp/sonarsim-roots)
@@ -16,6 +17,9 @@
 # (default: the URI this machine's apt sources use for Debian), SONAR_ROOTS.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# debootstrap, chroot and the mounts need root: as another user, run again
+# under sudo (as scripts/setup.sh installs with it).
+if [ "$(id -u)" -ne 0 ]; then exec sudo --preserve-env=SONAR_DEBIAN_SUITE,SONAR_DEBIAN_MIRROR,SONAR_ROOTS "$0" "$@"; fi
 
 suite=${SONAR_DEBIAN_SUITE:-trixie}
 roots=${SONAR_ROOTS:-/var/tmp/sonarsim-roots}
@@ -82,8 +86,12 @@ fi
 work=/work/sonarsim
 rm -rf "${root:?}$work"
 mkdir -p "$root$work"
-git ls-files -z --cached --others --exclude-standard | tar --null --ignore-failed-read -T - -cf - 2>/dev/null |
-  tar -xf - -C "$root$work"
+if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+  git ls-files -z --cached --others --exclude-standard | tar --null --ignore-failed-read -T - -cf - 2>/dev/null |
+    tar -xf - -C "$root$work"
+else  # a checkout without git (an unpacked archive): all but the build and output folders
+  tar --exclude='./.git' --exclude='./build*' --exclude='./out' -cf - . | tar -xf - -C "$root$work"
+fi
 start=$SECONDS
 status=0
 # The sanitizer pass runs on the host (scripts/test.sh): it checks the

@@ -33,7 +33,6 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
     : sonar_(sonar),
       outputs_(outputs),
       pattern_(make_ray_pattern(sonar)),
-
       cast_meshes_(poses && pattern_.range_limit_m > 0.0f
                        ? meshes_within_reach(scene, *poses, pattern_.range_limit_m)
                        : std::vector<char>{}),

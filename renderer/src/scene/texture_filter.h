@@ -45,7 +45,10 @@ class FootprintFilter {
 
   FootprintFilter() = default;
   // Level 0 reads `texture` in place (it must outlive the filter); the
-  // coarser levels are copies of the red channel, 1/3 of its size in all.
+  // coarser levels are copies of the red channel, 1/3 of its size in all;
+  // on a texture that repeats on both axes each level also gets its row
+  // integrals (8 bytes a texel), and level 0 a copy of its red channel when
+  // it has more channels.
   explicit FootprintFilter(const Texture& texture);
   explicit FootprintFilter(Texture&&) = delete;
   FootprintFilter(const FootprintFilter&) = delete;
