@@ -58,6 +58,43 @@ Texture halve(const Texture& in, int in_stride, int channel) {
   return out;
 }
 
+// The tap density of a level (see kKinkError): k^2 = (D / sigma) (kKinkError
+// / kTapError), D the RMS second difference of the texels along each axis
+// that has more than two (across the wrap when the axis repeats), sigma
+// their std; 1 for a constant texture.
+float tap_density(const float* texels, int width, int height, int stride, bool repeat_x, bool repeat_y) {
+  const auto at = [&](long long x, long long y) {
+    return static_cast<double>(texels[(static_cast<std::size_t>(y) * width + x) * stride]);
+  };
+  double sum = 0.0, sum2 = 0.0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const double v = at(x, y);
+      sum += v;
+      sum2 += v * v;
+    }
+  const double n = static_cast<double>(width) * height;
+  const double variance = sum2 / n - (sum / n) * (sum / n);
+  double d2 = 0.0, count = 0.0;
+  const auto axis = [&](int len, int other, bool wrap, bool along_x) {
+    if (len < 3) return;
+    const int first = wrap ? 0 : 1, last = wrap ? len : len - 1;
+    for (int o = 0; o < other; ++o)
+      for (int i = first; i < last; ++i) {
+        const int lo = i == 0 ? len - 1 : i - 1, hi = i + 1 == len ? 0 : i + 1;
+        const double d = along_x ? at(lo, o) - 2.0 * at(i, o) + at(hi, o) : at(o, lo) - 2.0 * at(o, i) + at(o, hi);
+        d2 += d * d;
+        count += 1.0;
+      }
+  };
+  axis(width, height, repeat_x, true);
+  axis(height, width, repeat_y, false);
+  if (!(variance > 1e-12) || !(count > 0.0) || !std::isfinite(d2)) return 1.0f;
+  const double ratio = std::sqrt(d2 / count / variance);
+  const double k = std::sqrt(ratio * FootprintFilter::kKinkError / FootprintFilter::kTapError);
+  return static_cast<float>(std::clamp(k, 1.0, static_cast<double>(FootprintFilter::kMaxTapsPerTexel)));
+}
+
 // floor without a library call (SSE2 has no rounding instruction);
 // exact for every float, as beyond 2^23 all floats are integers.
 float floor_of(float c) {
@@ -76,9 +113,9 @@ long long floor_int(double x) {
 // (x = u W - 1/2, y = v H - 1/2: texel (i, j)'s centre at (i, j)), of the
 // bilinear interpolant f(x, y) = sum t_ij hat(x - i) hat(y - j).
 struct RepeatLevel {
-  const float* red;
+  const float* red;      // row j at red + j pitch
   const double* prefix;  // (W + 1) a row: P_j(n) = integral of f_j over [0, n]
-  long long w, h;
+  long long w, h, pitch;
 
   // Row j of a point, brought into [0, H), and the next row.
   void rows(double y, long long& j0, long long& j1, double& gamma) const {
@@ -101,7 +138,7 @@ struct RepeatLevel {
       periods = static_cast<double>(q);
     }
     const double* p = prefix + j * (w + 1);
-    const float* t = red + j * w;
+    const float* t = red + j * pitch;
     const double t0 = t[n], t1 = t[n + 1 == w ? 0 : n + 1];
     return p[n] + periods * p[w] + t0 * (g - 0.5 * g * g) + t1 * (0.5 * g * g);
   }
@@ -125,7 +162,7 @@ struct RepeatLevel {
     const double g = x - static_cast<double>(n);
     if (n < 0 || n >= w) n -= w * floor_int(static_cast<double>(n) / static_cast<double>(w));
     const long long n1 = n + 1 == w ? 0 : n + 1;
-    const float *a = red + j0 * w, *b = red + j1 * w;
+    const float *a = red + j0 * pitch, *b = red + j1 * pitch;
     const double top = a[n] + g * (a[n1] - a[n]), bottom = b[n] + g * (b[n1] - b[n]);
     return top + gamma * (bottom - top);
   }
@@ -214,6 +251,8 @@ FootprintFilter::FootprintFilter(const Texture& texture) {
     l.per_u = t.width > 1 ? static_cast<float>(t.width) : 0.0f;  // 0: the axis does not count
     l.per_v = t.height > 1 ? static_cast<float>(t.height) : 0.0f;
     l.sampler = TextureSampler(t);
+    l.taps_per_texel = tap_density(t.texels.data(), t.width, t.height, t.channels, t.wrap_s == WrapMode::Repeat,
+                                   t.wrap_t == WrapMode::Repeat);
     levels_.push_back(l);
   };
   add(texture);
@@ -221,19 +260,36 @@ FootprintFilter::FootprintFilter(const Texture& texture) {
   if (!repeat_) return;
   // The red channel alone, and each row's integral of the interpolant:
   // P_j(n + 1) = P_j(n) + (t_n + t_n+1) / 2, t_W being t_0 (Repeat).
-  if (texture.channels != 1) {
+  // Level 0's red channel, when it has at least kPadMin texels a side (the
+  // tap grid's fast path), with kPad texels of the wrapped texture around it.
+  if (width_ >= kPadMin && height_ >= kPadMin) {
+    const std::size_t pitch = static_cast<std::size_t>(width_) + 2 * kPad;
+    padded_.resize(pitch * (static_cast<std::size_t>(height_) + 2 * kPad));
+    const auto wrap = [](long long i, long long n) { return static_cast<std::size_t>(((i % n) + n) % n); };
+    for (long long y = -kPad; y < height_ + kPad; ++y)
+      for (long long x = -kPad; x < width_ + kPad; ++x)
+        padded_[static_cast<std::size_t>(y + kPad) * pitch + static_cast<std::size_t>(x + kPad)] =
+            texture.texels[(wrap(y, height_) * static_cast<std::size_t>(width_) + wrap(x, width_)) *
+                           static_cast<std::size_t>(texture.channels)];
+    levels_[0].red = padded_.data() + kPad * pitch + kPad;
+    levels_[0].pitch = static_cast<int>(pitch);
+    levels_[0].padded = true;
+  } else if (texture.channels != 1) {
     red0_.resize(static_cast<std::size_t>(width_) * height_);
     for (std::size_t i = 0; i < red0_.size(); ++i) red0_[i] = texture.texels[i * static_cast<std::size_t>(texture.channels)];
   }
   prefix_.resize(levels_.size());
   for (std::size_t k = 0; k < levels_.size(); ++k) {
     Level& l = levels_[k];
-    l.red = k == 0 && !red0_.empty() ? red0_.data() : l.texels;
+    if (!l.padded) {
+      l.red = k == 0 && !red0_.empty() ? red0_.data() : l.texels;
+      l.pitch = l.width;
+    }
     const std::size_t w = static_cast<std::size_t>(l.width);
     std::vector<double>& p = prefix_[k];
     p.resize((w + 1) * static_cast<std::size_t>(l.height));
     for (std::size_t j = 0; j < static_cast<std::size_t>(l.height); ++j) {
-      const float* t = l.red + j * w;
+      const float* t = l.red + j * static_cast<std::size_t>(l.pitch);
       double* row = p.data() + j * (w + 1);
       row[0] = 0.0;
       for (std::size_t n = 0; n < w; ++n) row[n + 1] = row[n] + 0.5 * (static_cast<double>(t[n]) + t[n + 1 == w ? 0 : n + 1]);
@@ -248,41 +304,39 @@ const Texture& FootprintFilter::level(int k) const {
 }
 
 // The mean of na x nb bilinear lookups at first + i step_a + j step_b (uv).
-// The generic path is TextureSampler::red per lookup. With Repeat on both
-// axes, a one-channel level and at least 32 texels a side (all but the
-// coarsest levels), the grid is walked in texel positions instead: the
-// first position brought into [0, n) once, then each tap's two texels either
-// side found by one comparison at each end (the grid spans at most 16 texels).
+// The generic path is TextureSampler::red per lookup. On a padded level
+// (Repeat, level 0 of at least kPadMin texels a side) the grid is walked in
+// texel positions instead: the first position brought into [0, n) once, the
+// grid spanning at most kMaxSamples + 2 texels from it, every tap's four
+// texels lie inside the kPad texels of wrapped border: the same values as
+// the sampler's, without a wrap per tap.
 template <bool kRepeat>
 float FootprintFilter::grid_mean(const Level& l, Imath::V2f first, Imath::V2f step_a, Imath::V2f step_b, int na,
                                  int nb) const {
+  static_assert(kPad >= kMaxSamples + 2 + 2 && kPad < 32, "the tap grid stays inside the padding");
   float sum = 0.0f;
-  if (!kRepeat || l.stride != 1 || l.width < 32 || l.height < 32) {
+  if (!kRepeat || !l.padded) {
     for (int i = 0; i < na; ++i)
       for (int j = 0; j < nb; ++j)
         sum += l.sampler.red(first + step_a * static_cast<float>(i) + step_b * static_cast<float>(j));
     return sum / static_cast<float>(na * nb);
   }
-  const int w = l.width, h = l.height;
-  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  const float fw = static_cast<float>(l.width), fh = static_cast<float>(l.height);
   // Texel positions (texel centres at whole numbers): c n - 1/2.
   float x0 = (first.x - floor_of(first.x)) * fw - 0.5f, y0 = (first.y - floor_of(first.y)) * fh - 0.5f;
   const float xa = step_a.x * fw, ya = step_a.y * fh, xb = step_b.x * fw, yb = step_b.y * fh;
-  const float* t = l.texels;
+  const float* t = l.red;
+  const std::ptrdiff_t pitch = l.pitch;
   for (int i = 0; i < na; ++i, x0 += xa, y0 += ya) {
     float x = x0, y = y0;
     for (int j = 0; j < nb; ++j, x += xb, y += yb) {
-      // x, y in (-17, n + 16): truncation of x + 32 is floor(x) + 32.
+      // x, y in (-kPad, n + kPad - 1): truncation of x + 32 is floor(x) + 32.
       const int ix = static_cast<int>(x + 32.0f) - 32, iy = static_cast<int>(y + 32.0f) - 32;
       const float fx = x - static_cast<float>(ix), fy = y - static_cast<float>(iy);
-      const int c0 = ix < 0 ? ix + w : (ix >= w ? ix - w : ix);
-      const int c1 = c0 + 1 == w ? 0 : c0 + 1;
-      const int r0 = iy < 0 ? iy + h : (iy >= h ? iy - h : iy);
-      const int r1 = r0 + 1 == h ? 0 : r0 + 1;
-      const float* a = t + static_cast<std::size_t>(r0) * static_cast<std::size_t>(w);
-      const float* b = t + static_cast<std::size_t>(r1) * static_cast<std::size_t>(w);
-      const float top = a[c0] + fx * (a[c1] - a[c0]);
-      const float bottom = b[c0] + fx * (b[c1] - b[c0]);
+      const float* a = t + static_cast<std::ptrdiff_t>(iy) * pitch + ix;
+      const float* b = a + pitch;
+      const float top = a[0] + fx * (a[1] - a[0]);
+      const float bottom = b[0] + fx * (b[1] - b[0]);
       sum += top + fy * (bottom - top);
     }
   }
@@ -307,7 +361,7 @@ float FootprintFilter::exact_mean(Imath::V2f centre, Imath::V2f a, Imath::V2f b)
   const Level& l = levels_[k];
   // Past every level: the coarsest, one texel, is the texture's mean.
   if (spans(l) > kMax) return l.red[0];
-  const RepeatLevel r{l.red, l.prefix, l.width, l.height};
+  const RepeatLevel r{l.red, l.prefix, l.width, l.height, l.pitch};
   const double w = l.width, h = l.height;
   // The centre in texel coordinates, brought into the first period first
   // (exact in float; the integral does not change by whole periods).
@@ -342,10 +396,13 @@ float FootprintFilter::average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) co
     tb = texels(levels_[k], b);
   }
   const Level& l = levels_[k];
-  // One tap per level texel of each edge, to the nearest whole number: the
-  // taps' bilinear tents (one texel wide each side) then cover the edge.
-  const int na = std::clamp(static_cast<int>(std::min(ta, 64.0f) + 0.5f), 1, kMaxSamples);
-  const int nb = std::clamp(static_cast<int>(std::min(tb, 64.0f) + 0.5f), 1, kMaxSamples);
+  // The level's taps per texel along each edge, to the nearest whole
+  // number: at least one a texel, so the taps' bilinear tents (one texel
+  // wide each side) cover the edge.
+  constexpr int kMaxTaps = static_cast<int>(kMaxSamples * kMaxTapsPerTexel);
+  const float per = l.taps_per_texel;
+  const int na = std::clamp(static_cast<int>(std::min(ta * per, 256.0f) + 0.5f), 1, kMaxTaps);
+  const int nb = std::clamp(static_cast<int>(std::min(tb * per, 256.0f) + 0.5f), 1, kMaxTaps);
   const Imath::V2f step_a = a / static_cast<float>(na), step_b = b / static_cast<float>(nb);
   const Imath::V2f first = centre - (a - step_a) * 0.5f - (b - step_b) * 0.5f;
   return repeat_ ? grid_mean<true>(l, first, step_a, step_b, na, nb)

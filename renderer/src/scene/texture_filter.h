@@ -12,7 +12,14 @@
 // - Small footprints (the shorter edge at most 2 texels, the longer at most
 //   kMaxSamples: textures at the sonar's scale, textures/README.md): the
 //   mean of n_a x n_b bilinear lookups on a grid of midpoints of the
-//   parallelogram, one per texel along each edge, on the texture itself.
+//   parallelogram, k per texel along each edge, on the texture itself. The
+//   midpoint rule's error comes from the interpolant's kinks at texel
+//   lines, in proportion to the texels' second differences over k^2: k is
+//   set per level from its RMS second difference D over its std sigma, the
+//   fewest taps that keep the error near kTapError of the texture's part
+//   (k^2 = D / sigma / (kTapError / kKinkError)): 1 for smooth textures
+//   (Perlin of high correlation, D / sigma 0.05), 3.3 for white noise
+//   (D / sigma 2.45), at most kMaxTapsPerTexel.
 // - Larger ones, on a texture that repeats on both axes: the exact integral
 //   of the bilinear interpolant over the parallelogram, by Green's theorem
 //   (the area integral of f is the boundary integral of F dy, F the
@@ -42,13 +49,23 @@ class FootprintFilter {
  public:
   static constexpr int kMaxSamples = 8;
   static constexpr int kMaxExact = 16;
+  // The tap grid's error on a footprint of 1-2 texels, relative to the
+  // texture's part (its deviation from the mean), is about kKinkError (D /
+  // sigma) / k^2 (measured against a brute-force mean on white noise: 0.22,
+  // 0.055, 0.020 at k = 1, 2, 3); kTapError is what the grid is allowed, the
+  // value at which white-noise seabeds move within 1 % of the exact shift
+  // (docs/study).
+  static constexpr float kKinkError = 0.09f;
+  static constexpr float kTapError = 0.02f;
+  static constexpr float kMaxTapsPerTexel = 4.0f;
 
   FootprintFilter() = default;
   // Level 0 reads `texture` in place (it must outlive the filter); the
   // coarser levels are copies of the red channel, 1/3 of its size in all;
   // on a texture that repeats on both axes each level also gets its row
-  // integrals (8 bytes a texel), and level 0 a copy of its red channel when
-  // it has more channels.
+  // integrals (8 bytes a texel), and level 0 a copy of its red channel
+  // (with kPad texels of wrapped border when it has kPadMin texels a side or
+  // more: (w + 32) (h + 32) floats; else only when it has more channels).
   explicit FootprintFilter(const Texture& texture);
   explicit FootprintFilter(Texture&&) = delete;
   FootprintFilter(const FootprintFilter&) = delete;
@@ -65,6 +82,9 @@ class FootprintFilter {
   // gives 0.
   float average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const;
 
+  // The tap grid's taps per texel on level k (1 to kMaxTapsPerTexel).
+  float taps_per_texel(int k) const { return levels_.at(static_cast<std::size_t>(k)).taps_per_texel; }
+
  private:
   // One level as the lookups read it: texels of `stride` floats (the red
   // channel first), its texels per unit of u and of v (0 for an axis of one
@@ -77,10 +97,14 @@ class FootprintFilter {
     const float* texels = nullptr;
     int width = 0, height = 0, stride = 1;
     float per_u = 1.0f, per_v = 1.0f;
+    float taps_per_texel = 1.0f;
     TextureSampler sampler;
     const float* red = nullptr;
+    int pitch = 0;         // floats from one row of `red` to the next
+    bool padded = false;   // `red` has kPad texels of wrapped border
     const double* prefix = nullptr;
   };
+  static constexpr int kPad = 16, kPadMin = 32;
   template <bool kRepeat>
   float grid_mean(const Level& l, Imath::V2f first, Imath::V2f step_a, Imath::V2f step_b, int na, int nb) const;
   float exact_mean(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const;
@@ -92,7 +116,8 @@ class FootprintFilter {
   bool repeat_ = false;                    // both axes wrap with Repeat
   std::vector<Texture> coarse_;            // levels 1.., each about half the last
   std::vector<Level> levels_;              // levels 0..
-  std::vector<float> red0_;                // level 0's red channel, if it has more channels
+  std::vector<float> red0_;                // level 0's red channel, if it has more channels and no padding
+  std::vector<float> padded_;              // Repeat, level 0 of kPadMin texels a side or more: its red channel padded
   std::vector<std::vector<double>> prefix_;  // Repeat only: each level's row integrals
 };
 

@@ -225,20 +225,34 @@ TEST(TexturedSeabedMotion, DefaultImagesOfARandomSeabedMoveByTheExactShift) {
   EXPECT_NEAR(turn.ratio(), 1.0, 0.01);
 }
 
-// The paper's Gaussian white-noise seabed (5 mm texels): here the default
-// does not reach the 1 % (measured 0.985 of the exact shift for
-// the 0.74-bin step, 0.975 for 0.25 bin; the images themselves are 6.8 %
-// from the exact ones), but it moves with the seabed: point-sampled, the
-// same step gives -0.99 (the fit jumps to another texel's match). The bound
-// is 3 %: what the filter gives now, to keep it from getting worse.
-TEST(TexturedSeabedMotion, DefaultImagesOfWhiteNoiseFollowTheStep) {
+// The paper's Gaussian white-noise seabed at the sonar's scale (1 cm
+// texels, textures/README.md: one texel a range bin), whose footprints of
+// about 1 x 1.6 texels take the tap grid, and at 5 mm texels (the exact
+// integral): the default within 1 % of the exact shift for sub-bin steps and
+// a turn. With one tap a texel the 1 cm seabed moved by 1.048-1.069 of the
+// exact shift for 0.5-0.74 bin (docs/study); point-sampled, the 5 mm one by
+// -0.99 (the fit jumps to another texel's match).
+TEST(TexturedSeabedMotion, DefaultImagesOfWhiteNoiseMoveByTheExactShift) {
   const SonarDescription d = resolve_sonar("didson300");
-  const Seabed noise(
+  const Seabed coarse(
+      study::square_texture_seabed_scene(FlatSeabed{}, study::gaussian_noise_texture(128, 0.5, 0.2, 2), 0.01));
+  for (double bins : {0.5, 0.74}) {
+    const Shift step = measure_shift(coarse, d, {}, forward(bins), study::ShiftAxis::Rows, kRowsPerBin * bins, 32, 64);
+    std::printf("Gaussian 1 cm, %.2f bin forward: exact %.5f, rendered %.5f (ratio %.5f)\n", bins, step.exact,
+                step.rendered, step.ratio());
+    EXPECT_NEAR(step.ratio(), 1.0, 0.01) << bins << " bin";
+  }
+  const Shift turn = measure_shift(coarse, d, {}, turned(0.25), study::ShiftAxis::Columns, 0.25 / kBeamDeg, 36, 60);
+  std::printf("Gaussian 1 cm, 0.25 deg turn: exact %.5f, rendered %.5f (ratio %.5f)\n", turn.exact, turn.rendered,
+              turn.ratio());
+  EXPECT_NEAR(turn.ratio(), 1.0, 0.01);
+
+  const Seabed fine(
       study::square_texture_seabed_scene(FlatSeabed{}, study::gaussian_noise_texture(256, 0.5, 0.2, 1), 0.005));
-  const Shift step = measure_shift(noise, d, {}, forward(0.74), study::ShiftAxis::Rows, kRowsPerBin * 0.74, 32, 64);
+  const Shift step = measure_shift(fine, d, {}, forward(0.74), study::ShiftAxis::Rows, kRowsPerBin * 0.74, 32, 64);
   std::printf("Gaussian 5 mm, 0.74 bin forward: exact %.5f, rendered %.5f (ratio %.5f)\n", step.exact, step.rendered,
               step.ratio());
-  EXPECT_NEAR(step.ratio(), 1.0, 0.03);
+  EXPECT_NEAR(step.ratio(), 1.0, 0.01);
 }
 
 }  // namespace

@@ -33,6 +33,16 @@ double mean_of(const Texture& t) {
   return std::accumulate(t.texels.begin(), t.texels.end(), 0.0) / static_cast<double>(t.texels.size());
 }
 
+// White noise on w x h texels in [0, 1), from a fixed linear congruential sequence.
+Texture white_noise(int w, int h, std::uint64_t state) {
+  Texture t = make(w, h, WrapMode::Repeat, [](double, double) { return 0.0; });
+  for (float& x : t.texels) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    x = static_cast<float>((state >> 40) & 0xFFFFFF) / 16777216.0f;
+  }
+  return t;
+}
+
 TEST(FootprintFilter, LevelsKeepTheMeanDownToOneTexel) {
   // Odd and even sizes: every level's texels average the area they cover.
   const Texture t = make(37, 10, WrapMode::Repeat, [](double u, double v) { return 0.3 + 0.5 * u * u + 0.2 * v; });
@@ -126,12 +136,7 @@ TEST(FootprintFilter, LargeFootprintsAreTheExactMeanOfTheInterpolant) {
   // axis: the exact path on level 0), rotated by 0 to 70 degrees, some
   // across the texture's wrap; against the midpoint rule above. Bit-level agreement is not expected (float inputs, double
   // sums): within 2e-6 of the texels' range of 1.
-  Texture t = make(64, 48, WrapMode::Repeat, [](double, double) { return 0.0; });
-  std::uint64_t state = 12345;
-  for (float& x : t.texels) {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    x = static_cast<float>((state >> 40) & 0xFFFFFF) / 16777216.0f;
-  }
+  const Texture t = white_noise(64, 48, 12345);
   const FootprintFilter f(t);
   const double tx = 1.0 / 64, ty = 1.0 / 48;  // one texel in u, v
   for (double angle_deg : {0.0, 13.0, 45.0, 70.0})
@@ -143,6 +148,54 @@ TEST(FootprintFilter, LargeFootprintsAreTheExactMeanOfTheInterpolant) {
         EXPECT_NEAR(f.average(c, a, b), brute_force_mean(t, c, a, b), 2e-6)
             << angle_deg << " deg, " << la << " x " << lb << " texels at " << c;
       }
+}
+
+TEST(FootprintFilter, TapDensityFollowsTheTexelsSecondDifferences) {
+  // k^2 = (D / sigma) kKinkError / kTapError, clamped to [1, kMaxTapsPerTexel].
+  const double scale = FootprintFilter::kKinkError / FootprintFilter::kTapError;
+  // A cosine of period 4 texels along u, one texel high: each second
+  // difference is (2 cos(2 pi / 4) - 2) = -2 times the texel, D / sigma = 2.
+  const Texture wave = make(64, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.25 * std::cos(2 * kPi * 16 * u); });
+  EXPECT_NEAR(FootprintFilter(wave).taps_per_texel(0), std::sqrt(2.0 * scale), 1e-4);
+  // Period 64 texels: D / sigma = 4 sin^2(pi / 64) = 0.0096, under one tap a texel.
+  const Texture slow = make(64, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.25 * std::cos(2 * kPi * u); });
+  EXPECT_EQ(FootprintFilter(slow).taps_per_texel(0), 1.0f);
+  // Independent texels: each second difference has variance (1 + 4 + 1)
+  // sigma^2, D / sigma = sqrt(6) (within 1 % on 256^2 texels).
+  const Texture white = white_noise(256, 256, 7);
+  const FootprintFilter noise(white);
+  EXPECT_NEAR(noise.taps_per_texel(0), std::sqrt(std::sqrt(6.0) * scale), 0.01 * std::sqrt(std::sqrt(6.0) * scale));
+  // A constant texture has no kinks.
+  const Texture constant = make(16, 16, WrapMode::Repeat, [](double, double) { return 0.3; });
+  EXPECT_EQ(FootprintFilter(constant).taps_per_texel(0), 1.0f);
+}
+
+TEST(FootprintFilter, SmallFootprintsOnWhiteNoiseStayWithinTheTapErrorBound) {
+  // Footprints of a range bin by a beam on the seabed textures at the
+  // sonar's scale (0.5-2 x 1-2 texels, the tap grid), at random rotations and
+  // centres on white noise: the RMS error of the texture's part (the mean's
+  // deviation from the texture's mean) against the midpoint rule on 64 x 64
+  // points is about kTapError (the model's 2 %; at one tap a texel it was
+  // 22 %). Bound: 3 %.
+  const Texture t = white_noise(128, 128, 99);
+  const FootprintFilter f(t);
+  const double mean = mean_of(t), texel = 1.0 / 128;
+  std::uint64_t state = 3;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  double err2 = 0.0, var = 0.0;
+  for (int i = 0; i < 400; ++i) {
+    const double th = 2 * kPi * uniform(), la = 0.5 + 1.5 * uniform(), lb = 1.0 + uniform();
+    const V2f c(static_cast<float>(uniform()), static_cast<float>(uniform()));
+    const V2f a(static_cast<float>(la * std::cos(th) * texel), static_cast<float>(la * std::sin(th) * texel));
+    const V2f b(static_cast<float>(-lb * std::sin(th) * texel), static_cast<float>(lb * std::cos(th) * texel));
+    const double exact = brute_force_mean(t, c, a, b, 64);
+    err2 += (f.average(c, a, b) - exact) * (f.average(c, a, b) - exact);
+    var += (exact - mean) * (exact - mean);
+  }
+  EXPECT_LT(std::sqrt(err2 / var), 0.03);
 }
 
 TEST(FootprintFilter, SegmentsAreTheExactMeanAlongThem) {
