@@ -13,7 +13,10 @@ _GROUPS = (
     ("Intensity", ("intensity_mode", "intensity_gain", "intensity_max", "intensity_gamma")),
     ("Noise", ("noise_model", "noise_gaussian_mean", "noise_gaussian_std", "noise_rayleigh_offset",
                "noise_rayleigh_mode", "noise_combine", "noise_range_resolution_m", "noise_beam_width_deg",
-               "noise_scatterer_spacing_m", "noise_receiver_noise", "seed")),
+               "noise_scatterer_spacing_m", "noise_receiver_noise", "noise_looks", "seed")),
+    ("Propagation", ("propagation_spreading_exponent", "propagation_absorption_db_per_m", "propagation_frequency_khz",
+                     "propagation_temperature_c", "propagation_salinity_ppt", "propagation_depth_m", "propagation_ph",
+                     "tvg_spreading_db_per_decade", "tvg_absorption_db_per_m")),
 )
 assert {k for _, keys in _GROUPS for k in keys} | {"name", "description", "source"} == set(
     sonar_description.FIELDS_BY_KEY), "every sonar field has a place in the panel"

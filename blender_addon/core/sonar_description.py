@@ -67,6 +67,16 @@ FIELDS = (
     Field(("noise", "beam_width_deg"), "float", 0.0, "Speckle beam width (deg)", 0.0),
     Field(("noise", "scatterer_spacing_m"), "float", 0.0, "Scatterer spacing (m)", 0.0),
     Field(("noise", "receiver_noise"), "float", 0.0, "Receiver noise power", 0.0),
+    Field(("noise", "looks"), "float", 1.0, "Speckle looks", 1.0, 64.0),
+    Field(("propagation", "spreading_exponent"), "float", 0.0, "Spreading exponent (one way)", 0.0, 4.0),
+    Field(("propagation", "absorption_db_per_m"), "float", 0.0, "Absorption (dB/m, one way)", 0.0, 1000.0),
+    Field(("propagation", "frequency_khz"), "float", 0.0, "Frequency for absorption (kHz)", 0.0, 10000.0),
+    Field(("propagation", "temperature_c"), "float", 10.0, "Water temperature (deg C)", -2.0, 40.0),
+    Field(("propagation", "salinity_ppt"), "float", 35.0, "Salinity (ppt)", 0.0, 45.0),
+    Field(("propagation", "depth_m"), "float", 10.0, "Depth (m)", 0.0, 12000.0),
+    Field(("propagation", "ph"), "float", 8.0, "pH", 6.0, 9.0),
+    Field(("tvg", "spreading_db_per_decade"), "float", 0.0, "TVG spreading (dB per decade)", 0.0, 80.0),
+    Field(("tvg", "absorption_db_per_m"), "float", 0.0, "TVG absorption (dB/m)", 0.0, 1000.0),
     Field(("seed",), "int", 1, "Seed", 0, INT32_MAX),
 )
 FIELDS_BY_KEY = {f.key: f for f in FIELDS}
@@ -180,6 +190,10 @@ def check(description, source):
     noise = description["noise"]
     if not noise["rayleigh_mode"] >= noise["rayleigh_offset"]:
         _fail(source, "noise.rayleigh_mode", f"must be >= noise.rayleigh_offset ({noise['rayleigh_offset']:g})")
+    propagation = description["propagation"]
+    if propagation["absorption_db_per_m"] > 0 and propagation["frequency_khz"] > 0:
+        _fail(source, "propagation.frequency_khz",
+              "give either propagation.absorption_db_per_m or propagation.frequency_khz, not both")
 
 
 def dumps(description):

@@ -115,7 +115,11 @@ class SonarDescriptionTest(unittest.TestCase):
                  ({"noise": {"rayleigh_offset": 80}}, "field noise.rayleigh_mode"),
                  ({"intensity": {"gamma": 0.05}}, "field intensity.gamma: must be >= 0.1 and <= 1"),
                  ({"noise": {"receiver_noise": -1}}, "field noise.receiver_noise: must be >= 0"),
-                 ({"noise": {"beam_width_deg": "wide"}}, "field noise.beam_width_deg")]
+                 ({"noise": {"beam_width_deg": "wide"}}, "field noise.beam_width_deg"),
+                 ({"noise": {"looks": 0.5}}, "field noise.looks: must be >= 1 and <= 64"),
+                 ({"propagation": {"absorption_db_per_m": 0.1, "frequency_khz": 300}},
+                  "field propagation.frequency_khz: give either"),
+                 ({"tvg": {"spreading_db_per_decade": 90}}, "field tvg.spreading_db_per_decade: must be >= 0 and <= 80")]
         for data, message in cases:
             with self.subTest(data=data):
                 with self.assertRaisesRegex(SonarError, f"^x.json: .*{message}"):

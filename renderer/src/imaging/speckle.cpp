@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "imaging/noise_math.h"
+#include "imaging/propagation.h"
 
 namespace sonar {
 
@@ -48,6 +49,25 @@ inline std::complex<float> unit_gaussian(std::uint64_t h) { return kGaussians.z[
 constexpr std::uint64_t kScattererSalt = 0x5CA77E12E25EEDull;
 constexpr std::uint64_t kReceiverSalt = 0x12ECE17E12A015Eull;
 constexpr std::uint64_t kUnanchoredSalt = 0x0A4C402EDF1E1Dull;
+constexpr std::uint64_t kLookSalt = 0x100C5A17ull;
+
+// Look k's seed: the description's for look 0 (the single look's draws), a
+// hash of it and k for the others.
+std::uint64_t look_seed(std::uint64_t seed, int look) {
+  return look == 0 ? seed : noise_math::mix(seed ^ (kLookSalt * static_cast<std::uint64_t>(look)));
+}
+
+// Weights of K = ceil(L) looks: K - 1 of w and one of v = 1 - (K - 1) w,
+// with (K - 1) w^2 + v^2 = 1 / L (the larger root: w >= v > 0), so that the
+// mean power is kept and its variance divided by L.
+std::vector<double> weights_of_looks(double looks) {
+  const int K = static_cast<int>(std::ceil(looks - 1e-12));
+  if (K <= 1) return {1.0};
+  const double w = (1.0 + std::sqrt(std::max(0.0, 1.0 - K * (1.0 - 1.0 / looks) / (K - 1)))) / K;
+  std::vector<double> out(static_cast<std::size_t>(K), w);
+  out.back() = 1.0 - (K - 1) * w;
+  return out;
+}
 
 // Gaussian taps h(k) = exp(-x_k^2 / (2 s^2)) scaled to unit energy (sum h^2 = 1).
 std::vector<float> unit_energy(std::vector<double> taps) {
@@ -112,6 +132,14 @@ SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
     }
     beam_kernels_[static_cast<std::size_t>(b)] = unit_energy(taps);
   }
+  // The same taps laid out per offset across the beams, for the beam pass's
+  // contiguous inner loop.
+  beam_taps_.assign(static_cast<std::size_t>(2 * beam_radius_ + 1) * nb, 0.0f);
+  for (int b = 0; b < nb; ++b)
+    for (int k = 0; k <= 2 * beam_radius_; ++k)
+      beam_taps_[static_cast<std::size_t>(k) * nb + b] = beam_kernels_[static_cast<std::size_t>(b)][static_cast<std::size_t>(k)];
+  look_weights_ = weights_of_looks(n.looks);
+  tvg_ = row_tvg_gains(d);
 }
 
 void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
@@ -164,21 +192,22 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
   }
 }
 
-void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
+void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
+                                int look) const {
   const int rows = intensity.rows, cols = intensity.cols;
   const std::size_t n = intensity.values.size();
-  buf.field.resize(n);
-  buf.blurred.resize(n);
-  const std::uint64_t unanchored = noise_math::mix(d_.seed ^ kUnanchoredSalt);
+  for (auto* v : {&buf.re, &buf.im, &buf.blurred_re, &buf.blurred_im}) v->resize(n);
+  const std::uint64_t seed = look_seed(d_.seed, look);
+  const std::uint64_t unanchored = noise_math::mix(seed ^ kUnanchoredSalt);
   const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
-  const std::uint64_t key = noise_math::mix(noise_math::mix(d_.seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
+  const std::uint64_t key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
   for (std::size_t i = 0; i < n; ++i) {
     const float v = intensity.values[i];
     std::complex<float> echo = 0.0f;
     if (v > 0.0f && std::isfinite(v)) {
       // An echo no ray's geometry places (a splat no pair of rays spans):
       // speckle frozen in the sonar's frame instead of the world's.
-      const std::complex<float> g = buf.anchored[i] ? scatterer_field(d_.seed, buf.anchor[i], spacing_)
+      const std::complex<float> g = buf.anchored[i] ? scatterer_field(seed, buf.anchor[i], spacing_)
                                                     : unit_gaussian(noise_math::mix(unanchored + i));
       echo = std::sqrt(v) * g;
     } else if (v > 0.0f) {
@@ -187,27 +216,70 @@ void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t fram
     // Receiver noise enters before the beamformer and the range filter: the
     // point-spread function shapes it as it shapes the echo.
     if (noise_amplitude > 0.0f) echo += noise_amplitude * unit_gaussian(noise_math::mix(key + i));
-    buf.field[i] = echo;
+    buf.re[i] = echo.real();
+    buf.im[i] = echo.imag();
   }
-  // Along range (rows), then across beams (columns).
+  // Along range (rows), then across beams (columns), each plane apart:
+  // whole rows at a time, contiguous float loops the compiler vectorises.
   const int kr = static_cast<int>(range_kernel_.size() / 2);
-  for (int r = 0; r < rows; ++r) {  // whole rows at a time: contiguous, vectorised
-    std::complex<float>* out = buf.blurred.data() + static_cast<std::size_t>(r) * cols;
-    std::fill(out, out + cols, std::complex<float>(0.0f));
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = static_cast<std::size_t>(r) * cols;
+    float* out_re = buf.blurred_re.data() + row;
+    float* out_im = buf.blurred_im.data() + row;
+    std::fill(out_re, out_re + cols, 0.0f);
+    std::fill(out_im, out_im + cols, 0.0f);
     for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k) {
       const float h = range_kernel_[static_cast<std::size_t>(k + kr)];
-      const std::complex<float>* in = buf.field.data() + static_cast<std::size_t>(r + k) * cols;
-      for (int c = 0; c < cols; ++c) out[c] += h * in[c];
+      const float* in_re = buf.re.data() + row + static_cast<std::ptrdiff_t>(k) * cols;
+      const float* in_im = buf.im.data() + row + static_cast<std::ptrdiff_t>(k) * cols;
+      for (int c = 0; c < cols; ++c) out_re[c] += h * in_re[c];
+      for (int c = 0; c < cols; ++c) out_im[c] += h * in_im[c];
     }
   }
   const int kb = beam_radius_;
   for (int r = 0; r < rows; ++r) {
-    const std::complex<float>* in = buf.blurred.data() + static_cast<std::size_t>(r) * cols;
-    for (int c = 0; c < cols; ++c) {
-      const std::vector<float>& h = beam_kernels_[static_cast<std::size_t>(c)];
-      std::complex<float> s = 0.0f;
-      for (int k = std::max(-kb, -c); k <= std::min(kb, cols - 1 - c); ++k) s += h[static_cast<std::size_t>(k + kb)] * in[c + k];
-      buf.field[static_cast<std::size_t>(r) * cols + c] = s;
+    const std::size_t row = static_cast<std::size_t>(r) * cols;
+    const float* in_re = buf.blurred_re.data() + row;
+    const float* in_im = buf.blurred_im.data() + row;
+    float* out_re = buf.re.data() + row;
+    float* out_im = buf.im.data() + row;
+    std::fill(out_re, out_re + cols, 0.0f);
+    std::fill(out_im, out_im + cols, 0.0f);
+    for (int o = -kb; o <= kb; ++o) {  // tap o of every beam c: in[c + o], in the fan
+      const float* h = beam_taps_.data() + static_cast<std::size_t>(o + kb) * cols;
+      const int lo = std::max(0, -o), hi = std::min(cols, cols - o);
+      for (int c = lo; c < hi; ++c) out_re[c] += h[c] * in_re[c + o];
+      for (int c = lo; c < hi; ++c) out_im[c] += h[c] * in_im[c + o];
+    }
+  }
+}
+
+void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
+                              int look) const {
+  blurred_look(intensity, frame, buf, look);
+  buf.field.resize(buf.re.size());
+  for (std::size_t i = 0; i < buf.re.size(); ++i) buf.field[i] = std::complex<float>(buf.re[i], buf.im[i]);
+}
+
+void SpeckleModel::echo_power(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
+  const std::size_t n = intensity.values.size();
+  buf.power.assign(n, 0.0f);
+  for (std::size_t k = 0; k < look_weights_.size(); ++k) {
+    blurred_look(intensity, frame, buf, static_cast<int>(k));
+    const float w = static_cast<float>(look_weights_[k]);
+    float* p = buf.power.data();
+    const float *re = buf.re.data(), *im = buf.im.data();
+    if (look_weights_.size() == 1)
+      for (std::size_t i = 0; i < n; ++i) p[i] = re[i] * re[i] + im[i] * im[i];
+    else
+      for (std::size_t i = 0; i < n; ++i) p[i] += w * (re[i] * re[i] + im[i] * im[i]);
+  }
+  if (!tvg_.empty()) {
+    const int cols = intensity.cols;
+    for (int r = 0; r < intensity.rows; ++r) {
+      float* row = buf.power.data() + static_cast<std::size_t>(r) * cols;
+      const float g = tvg_[static_cast<std::size_t>(r)];
+      for (int c = 0; c < cols; ++c) row[c] *= g;
     }
   }
 }
@@ -215,13 +287,13 @@ void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t fram
 void SpeckleModel::apply(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                          const Pose& pose, FinalImage& out, SpeckleBuffers& buf) const {
   find_anchors(intensity, pattern, rays, pose, buf);
-  echo_field(intensity, pose.frame, buf);
+  echo_power(intensity, pose.frame, buf);
   out.rows = intensity.rows;
   out.cols = intensity.cols;
   const std::size_t n = intensity.values.size();
   out.values.resize(n);
   const float top = static_cast<float>(d_.max_intensity);
-  for (std::size_t i = 0; i < n; ++i) out.values[i] = std::min(std::norm(buf.field[i]), top);
+  for (std::size_t i = 0; i < n; ++i) out.values[i] = std::min(buf.power[i], top);
   encode_pixels(d_, out);
 }
 

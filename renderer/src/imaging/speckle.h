@@ -31,7 +31,16 @@
 //     complex amplitude before the point-spread function (the beamformer and
 //     the range filter shape it as they shape the echo); the value is the
 //     power |U|^2, clamped at intensity.max and encoded with intensity.gamma
-//     (0.5: the bytes are amplitudes, as sonars write them).
+//     (0.5: the bytes are amplitudes, as sonars write them);
+//  5. looks (`noise.looks` = L >= 1): K = ceil(L) independent scatterer
+//     fields and receiver noises (look k's draws salted by k; look 0 is the
+//     single look's), each through the point-spread function, whose powers
+//     are averaged with weights w_k (sum 1, sum w_k^2 = 1 / L; equal for a
+//     whole L): the power's std/mean is 1 / sqrt(L) (Gamma(L) for a whole L;
+//     the amplitude's std/mean 0.523 at L = 1, 0.422 at 1.5, 0.363 at 2);
+//  6. the sonar's time-varying gain (description's `tvg`,
+//     imaging/propagation.h) multiplies the power after the receiver noise,
+//     as a sonar's receiver does (so the noise floor rises with range).
 // A sonar at rest gives the same speckle at every frame (they differ by the
 // receiver noise alone); moving by a fraction of a cell slides the pixels'
 // world points across the lattice and the speckle decorrelates, as real
@@ -57,7 +66,9 @@ namespace sonar {
 struct SpeckleBuffers {
   std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at
   std::vector<std::uint8_t> anchored;    // per pixel: 1 when `anchor` is set
-  std::vector<std::complex<float>> field, blurred;
+  std::vector<std::complex<float>> field;  // one look's complex amplitude
+  std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and between the two passes
+  std::vector<float> power;  // the looks' weighted mean power
 };
 
 // The frozen scatterer field at a world point: a unit circular complex
@@ -74,9 +85,14 @@ class SpeckleModel {
              FinalImage& out, SpeckleBuffers& buffers) const;
 
   // The complex amplitude (echo and receiver noise, through the
-  // point-spread function) of a frame whose pixels' world points are given
-  // (anchored[i] = 0: no echo point), into buffers.field.
-  void echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers) const;
+  // point-spread function) of look `look` of a frame whose pixels' world
+  // points are given (anchored[i] = 0: no echo point), into buffers.field.
+  void echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers, int look = 0) const;
+  // The looks' weighted mean of |U|^2, times the TVG, into buffers.power.
+  void echo_power(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers) const;
+
+  // The looks' weights (sum 1, sum of squares 1 / noise.looks).
+  const std::vector<double>& look_weights() const { return look_weights_; }
 
   double spacing_m() const { return spacing_; }
   const std::vector<float>& range_kernel() const { return range_kernel_; }
@@ -85,12 +101,17 @@ class SpeckleModel {
  private:
   void find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                     const Pose& pose, SpeckleBuffers& buffers) const;
+  // One look's complex amplitude through the point-spread function, into buffers.re and buffers.im.
+  void blurred_look(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers, int look) const;
 
   SonarDescription d_;
   double spacing_;                              // scatterer lattice, metres
   std::vector<float> range_kernel_;             // taps -K..K along range, unit energy
   std::vector<std::vector<float>> beam_kernels_;  // per beam: taps -K..K across beams, unit energy
+  std::vector<float> beam_taps_;  // tap k's weight at every beam: (2K + 1) rows of Nb (0 beyond the fan)
   int beam_radius_ = 0;
+  std::vector<double> look_weights_;
+  std::vector<float> tvg_;  // per row, empty: no TVG
 };
 
 }  // namespace sonar

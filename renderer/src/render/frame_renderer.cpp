@@ -41,7 +41,9 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
       layer_writer_(outputs.layers ? make_exr_writer() : nullptr),
-      speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr) {
+      speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr),
+      // The speckle model applies the TVG itself, after its receiver noise.
+      row_gains_(speckle_ ? row_losses(sonar) : row_gains(sonar)) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
   if (outputs_.layers)
     for (const Mesh& m : scene.meshes) object_ids_.push_back(surface_id_of(m));
@@ -60,6 +62,7 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   } else {
     form_image(pattern_, b.rays, sonar_, b.intensity, maps());
   }
+  apply_row_gains(row_gains_, b.intensity);  // propagation loss (and TVG): none by default
   if (speckle_)
     speckle_->apply(b.intensity, pattern_, b.rays, pose, b.final_image, b.speckle);
   else

@@ -10,6 +10,7 @@
 #include "acquisition/ray_pattern.h"
 #include "imaging/image_formation.h"
 #include "imaging/noise.h"
+#include "imaging/propagation.h"
 #include "imaging/speckle.h"
 #include "output/image_writer.h"
 #include "scene/scene.h"
@@ -79,6 +80,7 @@ class FrameRenderer {
   std::unique_ptr<LayerWriter> layer_writer_;  // null unless layers are written
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
   std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
+  std::vector<float> row_gains_;  // per image row: propagation loss (and TVG without speckle); empty: none
 };
 
 }  // namespace sonar

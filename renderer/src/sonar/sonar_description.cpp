@@ -243,6 +243,22 @@ void read_noise(ObjectReader& r, NoiseParams& n) {
   r.real("beam_width_deg", n.beam_width_deg);
   r.real("scatterer_spacing_m", n.scatterer_spacing_m);
   r.real("receiver_noise", n.receiver_noise);
+  r.real("looks", n.looks);
+}
+
+void read_propagation(ObjectReader& r, PropagationParams& p) {
+  r.real("spreading_exponent", p.spreading_exponent);
+  r.real("absorption_db_per_m", p.absorption_db_per_m);
+  r.real("frequency_khz", p.frequency_khz);
+  r.real("temperature_c", p.temperature_c);
+  r.real("salinity_ppt", p.salinity_ppt);
+  r.real("depth_m", p.depth_m);
+  r.real("ph", p.ph);
+}
+
+void read_tvg(ObjectReader& r, TvgParams& t) {
+  r.real("spreading_db_per_decade", t.spreading_db_per_decade);
+  r.real("absorption_db_per_m", t.absorption_db_per_m);
 }
 
 template <class E, std::size_t N>
@@ -302,9 +318,20 @@ bool operator==(const NoiseParams& a, const NoiseParams& b) {
   return a.model == b.model && a.gaussian_mean == b.gaussian_mean && a.gaussian_std == b.gaussian_std &&
          a.rayleigh_offset == b.rayleigh_offset && a.rayleigh_mode == b.rayleigh_mode && a.combine == b.combine &&
          a.range_resolution_m == b.range_resolution_m && a.beam_width_deg == b.beam_width_deg &&
-         a.scatterer_spacing_m == b.scatterer_spacing_m && a.receiver_noise == b.receiver_noise;
+         a.scatterer_spacing_m == b.scatterer_spacing_m && a.receiver_noise == b.receiver_noise &&
+         a.looks == b.looks;
 }
 bool operator!=(const NoiseParams& a, const NoiseParams& b) { return !(a == b); }
+
+bool operator==(const PropagationParams& a, const PropagationParams& b) {
+  return a.spreading_exponent == b.spreading_exponent && a.absorption_db_per_m == b.absorption_db_per_m &&
+         a.frequency_khz == b.frequency_khz && a.temperature_c == b.temperature_c &&
+         a.salinity_ppt == b.salinity_ppt && a.depth_m == b.depth_m && a.ph == b.ph;
+}
+
+bool operator==(const TvgParams& a, const TvgParams& b) {
+  return a.spreading_db_per_decade == b.spreading_db_per_decade && a.absorption_db_per_m == b.absorption_db_per_m;
+}
 
 bool operator==(const SonarDescription& a, const SonarDescription& b) {
   return a.name == b.name && a.description == b.description && a.source == b.source &&
@@ -316,7 +343,7 @@ bool operator==(const SonarDescription& a, const SonarDescription& b) {
          a.elevation_scheme == b.elevation_scheme && a.edge_subdivisions == b.edge_subdivisions &&
          a.beam_pattern == b.beam_pattern &&
          a.elevation_beam_width_deg == b.elevation_beam_width_deg && a.texture_filter == b.texture_filter && a.noise == b.noise &&
-         a.seed == b.seed;
+         a.propagation == b.propagation && a.tvg == b.tvg && a.seed == b.seed;
 }
 bool operator!=(const SonarDescription& a, const SonarDescription& b) { return !(a == b); }
 
@@ -428,6 +455,34 @@ void validate(const SonarDescription& d, const std::string& source) {
     check_float(source, field, value);
     if (!(value >= 0.0)) fail(source, field, "must be >= 0, got " + number_text(value));
   }
+  check_finite(source, "noise.looks", n.looks);
+  if (!(n.looks >= 1.0 && n.looks <= 64.0))
+    fail(source, "noise.looks", "must be >= 1 and <= 64, got " + number_text(n.looks));
+
+  // Bounds that keep the gains finite in float over any window and the
+  // absorption formula within the waters it was fitted to.
+  const PropagationParams& p = d.propagation;
+  const struct {
+    const char* field;
+    double value, lo, hi;
+  } bounded[] = {{"propagation.spreading_exponent", p.spreading_exponent, 0.0, 4.0},
+                 {"propagation.absorption_db_per_m", p.absorption_db_per_m, 0.0, 1000.0},
+                 {"propagation.frequency_khz", p.frequency_khz, 0.0, 10000.0},
+                 {"propagation.temperature_c", p.temperature_c, -2.0, 40.0},
+                 {"propagation.salinity_ppt", p.salinity_ppt, 0.0, 45.0},
+                 {"propagation.depth_m", p.depth_m, 0.0, 12000.0},
+                 {"propagation.ph", p.ph, 6.0, 9.0},
+                 {"tvg.spreading_db_per_decade", d.tvg.spreading_db_per_decade, 0.0, 80.0},
+                 {"tvg.absorption_db_per_m", d.tvg.absorption_db_per_m, 0.0, 1000.0}};
+  for (const auto& b : bounded) {
+    check_finite(source, b.field, b.value);
+    if (!(b.value >= b.lo && b.value <= b.hi))
+      fail(source, b.field, "must be >= " + number_text(b.lo) + " and <= " + number_text(b.hi) + ", got " +
+                                number_text(b.value));
+  }
+  if (p.absorption_db_per_m > 0.0 && p.frequency_khz > 0.0)
+    fail(source, "propagation.frequency_khz",
+         "give either propagation.absorption_db_per_m or propagation.frequency_khz, not both");
 }
 
 SonarDescription parse_sonar_description(const nlohmann::json& j, const std::string& source_name) {
@@ -461,6 +516,16 @@ SonarDescription parse_sonar_description(const nlohmann::json& j, const std::str
     ObjectReader rn(*noise, "noise.", source_name);
     read_noise(rn, d.noise);
     rn.reject_unknown();
+  }
+  if (const json* propagation = r.object("propagation")) {
+    ObjectReader rp(*propagation, "propagation.", source_name);
+    read_propagation(rp, d.propagation);
+    rp.reject_unknown();
+  }
+  if (const json* tvg = r.object("tvg")) {
+    ObjectReader rt(*tvg, "tvg.", source_name);
+    read_tvg(rt, d.tvg);
+    rt.reject_unknown();
   }
   r.unsigned64("seed", d.seed);
   r.reject_unknown();
@@ -517,7 +582,19 @@ nlohmann::json to_json(const SonarDescription& d) {
         {"range_resolution_m", n.range_resolution_m},
         {"beam_width_deg", n.beam_width_deg},
         {"scatterer_spacing_m", n.scatterer_spacing_m},
-        {"receiver_noise", n.receiver_noise}}},
+        {"receiver_noise", n.receiver_noise},
+        {"looks", n.looks}}},
+      {"propagation",
+       {{"spreading_exponent", d.propagation.spreading_exponent},
+        {"absorption_db_per_m", d.propagation.absorption_db_per_m},
+        {"frequency_khz", d.propagation.frequency_khz},
+        {"temperature_c", d.propagation.temperature_c},
+        {"salinity_ppt", d.propagation.salinity_ppt},
+        {"depth_m", d.propagation.depth_m},
+        {"ph", d.propagation.ph}}},
+      {"tvg",
+       {{"spreading_db_per_decade", d.tvg.spreading_db_per_decade},
+        {"absorption_db_per_m", d.tvg.absorption_db_per_m}}},
       {"seed", d.seed},
   };
 }

@@ -53,6 +53,42 @@ struct NoiseParams {
   double beam_width_deg = 0.0;
   double scatterer_spacing_m = 0.0;
   double receiver_noise = 0.0;
+  // Looks: the number of independent scatterer fields (each with its own
+  // receiver noise, through the same point-spread function) whose powers
+  // are averaged, as a sonar averaging incoherent looks does: the echo
+  // power's std/mean becomes 1 / sqrt(looks). A fractional value
+  // L (ceil(L) fields, unequal weights) keeps that std/mean exactly. 1..64.
+  double looks = 1.0;
+};
+
+// Two-way propagation loss (imaging/propagation.h). Intensity (power) falls
+// as (r / 1 m)^(-2 n) * 10^(-2 alpha r / 10) from the sonar to a scatterer
+// at range r and back: n is the one-way spreading exponent of the intensity
+// (2 = spherical, "20 log r" one way, 40 log r two way; 1 = cylindrical),
+// alpha the one-way absorption in dB/m. Zeros everywhere: no loss, as in the
+// paper's model (the default).
+struct PropagationParams {
+  double spreading_exponent = 0.0;  // n, 0..4
+  // alpha given (dB/m, >= 0), or computed from frequency_khz (> 0) and the
+  // water's temperature, salinity, depth and pH by Francois & Garrison
+  // (1982); not both.
+  double absorption_db_per_m = 0.0;
+  double frequency_khz = 0.0;       // 0: no computed absorption
+  double temperature_c = 10.0;      // -2..40
+  double salinity_ppt = 35.0;       // 0..45
+  double depth_m = 10.0;            // 0..12000
+  double ph = 8.0;                  // 6..9
+};
+
+// Time-varying gain as sonars apply it: X log10(r / 1 m) + 2 alpha r dB on
+// the received power (X = 40 undoes spherical spreading both ways, 20 the
+// "20 log r" of cylindrical). With X = 20 n and the propagation's alpha the
+// loss is undone exactly: a uniform seabed reads range-flat. Applied after
+// the receiver noise (the speckle model), which the gain raises with range
+// as in real sonars' images. Zeros: no gain (the default).
+struct TvgParams {
+  double spreading_db_per_decade = 0.0;  // X, 0..80
+  double absorption_db_per_m = 0.0;      // alpha, >= 0
 };
 
 struct SonarDescription {
@@ -93,6 +129,8 @@ struct SonarDescription {
   double elevation_beam_width_deg = 0.0;
   TextureFilter texture_filter = TextureFilter::Footprint;
   NoiseParams noise;
+  PropagationParams propagation;
+  TvgParams tvg;
   std::uint64_t seed = 1;             // any unsigned 64-bit integer
 };
 
@@ -100,6 +138,8 @@ struct SonarDescription {
 // compares equal: the round trip is exact).
 bool operator==(const NoiseParams& a, const NoiseParams& b);
 bool operator!=(const NoiseParams& a, const NoiseParams& b);
+bool operator==(const PropagationParams& a, const PropagationParams& b);
+bool operator==(const TvgParams& a, const TvgParams& b);
 bool operator==(const SonarDescription& a, const SonarDescription& b);
 bool operator!=(const SonarDescription& a, const SonarDescription& b);
 

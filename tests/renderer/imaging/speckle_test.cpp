@@ -114,6 +114,55 @@ TEST(Speckle, RayleighAmplitudeMomentsOnAConstantEcho) {
   EXPECT_NEAR(std::sqrt(power - mean * mean) / mean, std::sqrt(4 / kPi - 1), 0.01);  // 0.523
 }
 
+TEST(Speckle, LooksDivideThePowersStdOverMeanBySqrtOfTheirNumber) {
+  // L independent looks of Rayleigh speckle, their powers averaged: the
+  // power is Gamma(L) (mean I, std / mean 1 / sqrt(L)); a fractional L keeps
+  // the mean and that std / mean. Sample size: 290 x 190 pixels whose
+  // powers correlate with their neighbours at 0.25 (the default point-spread
+  // function: one bin, one beam), about 40 000 independent values; the
+  // sample std / mean of a Gamma(L) power then has a relative standard error
+  // of sqrt((2 + 6 / L) / 4 / 40 000) <= 0.7 %, so 3 % is more than 4 of them.
+  const int rows = 300, cols = 200;
+  SonarDescription d = speckle_sonar(rows, cols);
+  const float intensity = 50.0f;
+  for (double looks : {1.0, 1.5, 2.0, 4.0, 10.0}) {
+    d.noise.looks = looks;
+    const SpeckleModel model(d);
+    double w = 0.0, w2 = 0.0;
+    for (double x : model.look_weights()) w += x, w2 += x * x;
+    EXPECT_EQ(model.look_weights().size(), static_cast<std::size_t>(std::ceil(looks)));
+    EXPECT_NEAR(w, 1.0, 1e-12);
+    EXPECT_NEAR(w2, 1.0 / looks, 1e-12);
+    SpeckleBuffers buf;
+    independent_anchors(model, rows, cols, buf);
+    model.echo_power(constant(rows, cols, intensity), 0, buf);
+    double p = 0, p2 = 0, a = 0, n = 0;
+    for (int r = 5; r < rows - 5; ++r)
+      for (int c = 5; c < cols - 5; ++c) {
+        const double x = buf.power[static_cast<std::size_t>(r) * cols + c];
+        p += x, p2 += x * x, a += std::sqrt(x), n += 1;
+      }
+    const double mean = p / n, std_over_mean = std::sqrt(p2 / n - mean * mean) / mean;
+    EXPECT_NEAR(mean / intensity, 1.0, 0.02) << looks << " looks";
+    EXPECT_NEAR(std_over_mean * std::sqrt(looks), 1.0, 0.03) << looks << " looks";
+    if (looks == 2.0) {
+      // The amplitude of a Gamma(2) power: E sqrt(x) = Gamma(2.5) / sqrt(2) sqrt(I),
+      // std / mean = sqrt(2 / (Gamma(2.5)^2) - 1) = 0.363.
+      const double amplitude_mean = a / n / std::sqrt(mean);
+      EXPECT_NEAR(amplitude_mean, 0.75 * std::sqrt(kPi) / std::sqrt(2.0), 0.01);
+    }
+  }
+  // One look is the single field's power, bit for bit.
+  d.noise.looks = 1.0;
+  const SpeckleModel model(d);
+  SpeckleBuffers buf;
+  independent_anchors(model, rows, cols, buf);
+  model.echo_field(constant(rows, cols, intensity), 3, buf);
+  const std::vector<std::complex<float>> field = buf.field;
+  model.echo_power(constant(rows, cols, intensity), 3, buf);
+  for (std::size_t i = 0; i < field.size(); ++i) ASSERT_EQ(buf.power[i], std::norm(field[i])) << i;
+}
+
 TEST(Speckle, CorrelationLengthsFollowTheResolutionAndBeamWidth) {
   // Gaussian point-spread function of intensity FWHM W: the complex field
   // correlates at lag d as 2^-(d/W)^2, the power as its square, the

@@ -167,6 +167,17 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"noise": {"scatterer_spacing_m": -1}})", "noise.scatterer_spacing_m", "must be >= 0, got -1"},
         BadField{R"({"noise": {"receiver_noise": -3}})", "noise.receiver_noise", "must be >= 0, got -3"},
         BadField{R"({"noise": {"combine": "sum"}})", "noise.combine", "must be one of add, multiply"},
+        BadField{R"({"noise": {"looks": 0.5}})", "noise.looks", "must be >= 1 and <= 64, got 0.5"},
+        BadField{R"({"propagation": 2})", "propagation", "must be an object"},
+        BadField{R"({"propagation": {"spreading_exponent": -1}})", "propagation.spreading_exponent",
+                 "must be >= 0 and <= 4, got -1"},
+        BadField{R"({"propagation": {"absorption_db_per_m": 0.1, "frequency_khz": 300}})",
+                 "propagation.frequency_khz", "give either propagation.absorption_db_per_m or"},
+        BadField{R"({"propagation": {"ph": 12}})", "propagation.ph", "must be >= 6 and <= 9, got 12"},
+        BadField{R"({"propagation": {"alpha": 1}})", "propagation.alpha", "unknown field"},
+        BadField{R"({"tvg": {"spreading_db_per_decade": 100}})", "tvg.spreading_db_per_decade",
+                 "must be >= 0 and <= 80, got 100"},
+        BadField{R"({"tvg": {"absorption_db_per_m": "1"}})", "tvg.absorption_db_per_m", "must be a number"},
         BadField{R"({"noise": {"gaussian_mean": "35"}})", "noise.gaussian_mean", "must be a number"},
         BadField{R"({"noise": {"gaussian_std": -1}})", "noise.gaussian_std", "must be >= 0, got -1"},
         BadField{R"({"noise": {"rayleigh_offset": "50"}})", "noise.rayleigh_offset", "must be a number"},
@@ -247,6 +258,15 @@ SonarDescription unusual_description() {
   d.noise.beam_width_deg = 0.1;
   d.noise.scatterer_spacing_m = 3e-3;
   d.noise.receiver_noise = 2.0 / 3.0;
+  d.noise.looks = 1.0 + 1.0 / 3.0;
+  d.propagation.spreading_exponent = 1.5;
+  d.propagation.frequency_khz = 1.0 / 3.0;
+  d.propagation.temperature_c = 4.25;
+  d.propagation.salinity_ppt = 33.3;
+  d.propagation.depth_m = 101.5;
+  d.propagation.ph = 7.9;
+  d.tvg.spreading_db_per_decade = 30.0;
+  d.tvg.absorption_db_per_m = 0.07;
   d.gamma = 0.55;
   d.seed = 0xfedcba9876543210ull;
   return d;
@@ -264,16 +284,19 @@ TEST(SonarDescription, ToJsonWritesEveryField) {
   const json j = to_json(SonarDescription{});
   for (const char* key : {"name", "description", "source", "azimuth_aperture_deg", "elevation_aperture_deg", "beams", "beam_bearings_deg",
                           "rays_per_beam", "azimuth_samples", "range_bins", "range_min_m", "range_max_m", "intensity",
-                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "elevation_beam_width_deg", "texture_filter", "noise", "seed"})
+                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "elevation_beam_width_deg", "texture_filter", "noise", "propagation", "tvg", "seed"})
     EXPECT_TRUE(j.contains(key)) << key;
-  EXPECT_EQ(j.size(), 20u);
+  EXPECT_EQ(j.size(), 22u);
   EXPECT_EQ(j["beam_bearings_deg"], json::array());
   EXPECT_EQ(j["texture_filter"], "footprint");
   EXPECT_EQ(j["intensity"], (json{{"mode", "paper"}, {"gain", 1.0}, {"max", 255.0}, {"gamma", 1.0}}));
   EXPECT_EQ(j["noise"], (json{{"model", "paper"}, {"gaussian_mean", 35.0}, {"gaussian_std", 8.0},
                               {"rayleigh_offset", 50.0}, {"rayleigh_mode", 70.0}, {"combine", "add"},
                               {"range_resolution_m", 0.0}, {"beam_width_deg", 0.0}, {"scatterer_spacing_m", 0.0},
-                              {"receiver_noise", 0.0}}));
+                              {"receiver_noise", 0.0}, {"looks", 1.0}}));
+  EXPECT_EQ(j["propagation"], (json{{"spreading_exponent", 0.0}, {"absorption_db_per_m", 0.0}, {"frequency_khz", 0.0},
+                                    {"temperature_c", 10.0}, {"salinity_ppt", 35.0}, {"depth_m", 10.0}, {"ph", 8.0}}));
+  EXPECT_EQ(j["tvg"], (json{{"spreading_db_per_decade", 0.0}, {"absorption_db_per_m", 0.0}}));
 }
 
 TEST(SonarDescription, EqualityComparesEveryField) {
@@ -303,9 +326,23 @@ TEST(SonarDescription, EqualityComparesEveryField) {
   d.gamma = 1.0;
   EXPECT_NE(d, base);
   for (double NoiseParams::*field : {&NoiseParams::range_resolution_m, &NoiseParams::beam_width_deg,
-                                      &NoiseParams::scatterer_spacing_m, &NoiseParams::receiver_noise}) {
+                                      &NoiseParams::scatterer_spacing_m, &NoiseParams::receiver_noise,
+                                      &NoiseParams::looks}) {
     d = base;
     d.noise.*field += 1.0;
+    EXPECT_NE(d, base);
+  }
+  for (double PropagationParams::*field :
+       {&PropagationParams::spreading_exponent, &PropagationParams::absorption_db_per_m,
+        &PropagationParams::frequency_khz, &PropagationParams::temperature_c, &PropagationParams::salinity_ppt,
+        &PropagationParams::depth_m, &PropagationParams::ph}) {
+    d = base;
+    d.propagation.*field += 0.5;
+    EXPECT_NE(d, base);
+  }
+  for (double TvgParams::*field : {&TvgParams::spreading_db_per_decade, &TvgParams::absorption_db_per_m}) {
+    d = base;
+    d.tvg.*field += 0.5;
     EXPECT_NE(d, base);
   }
 }
