@@ -15,8 +15,10 @@
 //   Default: the didson300 preset (footprint splatting over 64 rays with
 //            refinement at depth jumps; the baseline casts the 64 rays only);
 //   Realism: didson300 with the physically based models in place of the
-//            paper's noise (frozen speckle, imaging/speckle.h), timed beside
-//            Default to give their cost.
+//            paper's noise (frozen speckle of 1.5 looks, imaging/speckle.h;
+//            spherical spreading, Francois-Garrison absorption at the
+//            DIDSON's 1.8 MHz and the TVG that undoes them,
+//            imaging/propagation.h), timed beside Default to give their cost.
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -35,6 +37,7 @@
 #include "common/process.h"
 #include "imaging/image_formation.h"
 #include "imaging/noise.h"
+#include "imaging/propagation.h"
 #include "imaging/speckle.h"
 #include "output/image_writer.h"
 #include "gltf/gltf_scene_loader.h"
@@ -78,6 +81,11 @@ sonar::SonarDescription bench_sonar(const std::string& name) {
   d.noise.range_resolution_m = 3.0 * (d.range_max_m - d.range_min_m) / d.range_bins;
   d.noise.beam_width_deg = 2.0 * d.azimuth_aperture_deg / d.beams;
   d.noise.receiver_noise = 4.0;
+  d.noise.looks = 1.5;
+  d.propagation.spreading_exponent = 2.0;
+  d.propagation.frequency_khz = 1800.0;
+  d.tvg.spreading_db_per_decade = 40.0;
+  d.tvg.absorption_db_per_m = sonar::absorption_db_per_m(d.propagation);
   d.gamma = 0.5;
   return d;
 }

@@ -85,6 +85,15 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
 void encode_pixels(const SonarDescription& d, FinalImage& out) {
   out.pixels.resize(out.values.size());
   const double per_max = 1.0 / d.max_intensity;
+  if (d.gamma == 0.5) {  // the sonars' amplitude encoding: a branch-free loop the compiler vectorises
+    const float* values = out.values.data();
+    std::uint8_t* pixels = out.pixels.data();  // (local pointers: a byte store may alias the vectors' own)
+    for (std::size_t k = 0, n = out.values.size(); k < n; ++k) {
+      const double v = std::min(std::max(static_cast<double>(values[k]) * per_max, 0.0), 1.0);
+      pixels[k] = static_cast<std::uint8_t>(255.0 * std::sqrt(v) + 0.5);
+    }
+    return;
+  }
   for (std::size_t k = 0; k < out.values.size(); ++k) {
     const double v = std::min(std::max(static_cast<double>(out.values[k]) * per_max, 0.0), 1.0);
     const double encoded = d.gamma == 1.0 ? v : d.gamma == 0.5 ? std::sqrt(v) : std::pow(v, d.gamma);

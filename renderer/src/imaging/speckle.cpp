@@ -82,23 +82,80 @@ std::vector<float> unit_energy(std::vector<double> taps) {
 // exp(-x^2 / s^2) has the full width at half maximum w: w = 2 s sqrt(ln 2).
 double amplitude_sigma(double fwhm) { return fwhm / (2.0 * std::sqrt(std::log(2.0))); }
 
-// body -> world: the unit quaternion's rotation q v q*.
-Imath::V3d rotate(const Imath::Quatd& q, const Imath::V3d& v) {
-  const Imath::V3d u = q.v;
-  return u * (2.0 * (u ^ v)) + v * (q.r * q.r - (u ^ u)) + (u % v) * (2.0 * q.r);
+// body -> world: the rotation q v q* of the unit quaternion q, as a matrix
+// (rows: the world axes' components), built once per frame.
+struct Rotation {
+  double m[3][3];
+  explicit Rotation(const Imath::Quatd& q) {
+    const double w = q.r, x = q.v.x, y = q.v.y, z = q.v.z;
+    const double rows[3][3] = {{w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                               {2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)},
+                               {2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z}};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) m[i][j] = rows[i][j];
+  }
+  Imath::V3d operator()(const Imath::V3f& v) const {
+    return Imath::V3d(m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z, m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+                      m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z);
+  }
+};
+
+}  // namespace
+
+namespace {
+
+// The field of the cell holding `world`, with key = mix(seed ^ salt) and the
+// lattice's inverse spacing: the cell's node, its coordinates as a wrapping
+// linear combination (odd multipliers), finalised by the mix.
+inline std::complex<float> field_of_cell(std::uint64_t key, const Imath::V3d& world, double per_spacing) {
+  constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
+  const auto node = [per_spacing](double v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * per_spacing)));
+  };
+  return unit_gaussian(noise_math::mix(key + node(world.x) * kX + node(world.y) * kY + node(world.z) * kZ));
+}
+
+// The point-spread function on one look's real and imaginary planes: along
+// range (rows) from in_* into mid_*, then across beams (columns, tap o of
+// beam c at beam_taps[o + kb][c]) back into in_*. Whole rows at a time:
+// contiguous float loops, cloned for AVX-512 and AVX2 (the same bits in
+// every clone: no fused multiply-adds, see CMakeLists.txt).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_spread(
+    int rows, int cols, const float* range_taps, int kr, const float* beam_taps, int kb, float* re, float* im,
+    float* mid_re, float* mid_im) {
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = static_cast<std::size_t>(r) * cols;
+    float* out_re = mid_re + row;
+    float* out_im = mid_im + row;
+    for (int c = 0; c < cols; ++c) out_re[c] = 0.0f, out_im[c] = 0.0f;
+    for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k) {
+      const float h = range_taps[k + kr];
+      const float* in_re = re + row + static_cast<std::ptrdiff_t>(k) * cols;
+      const float* in_im = im + row + static_cast<std::ptrdiff_t>(k) * cols;
+      for (int c = 0; c < cols; ++c) out_re[c] += h * in_re[c];
+      for (int c = 0; c < cols; ++c) out_im[c] += h * in_im[c];
+    }
+  }
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t row = static_cast<std::size_t>(r) * cols;
+    const float* in_re = mid_re + row;
+    const float* in_im = mid_im + row;
+    float* out_re = re + row;
+    float* out_im = im + row;
+    for (int c = 0; c < cols; ++c) out_re[c] = 0.0f, out_im[c] = 0.0f;
+    for (int o = -kb; o <= kb; ++o) {  // tap o of every beam c: in[c + o], in the fan
+      const float* h = beam_taps + static_cast<std::size_t>(o + kb) * cols;
+      const int lo = std::max(0, -o), hi = std::min(cols, cols - o);
+      for (int c = lo; c < hi; ++c) out_re[c] += h[c] * in_re[c + o];
+      for (int c = lo; c < hi; ++c) out_im[c] += h[c] * in_im[c + o];
+    }
+  }
 }
 
 }  // namespace
 
 std::complex<float> scatterer_field(std::uint64_t seed, const Imath::V3d& world, double spacing_m) {
-  // The cell's node: its coordinates as a wrapping linear combination (odd
-  // multipliers), finalised by the mix.
-  constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
-  const auto node = [spacing_m](double v) {
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / spacing_m)));
-  };
-  return unit_gaussian(noise_math::mix(noise_math::mix(seed ^ kScattererSalt) + node(world.x) * kX +
-                                       node(world.y) * kY + node(world.z) * kZ));
+  return field_of_cell(noise_math::mix(seed ^ kScattererSalt), world, 1.0 / spacing_m);
 }
 
 SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
@@ -149,6 +206,7 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
   buf.anchor.resize(intensity.values.size());
   buf.anchored.assign(intensity.values.size(), 0);
   const RangeBinner binner(d_);
+  const Rotation to_world(pose.orientation);
   const auto set = [&](int m, int b, const Imath::V3d& x) {
     const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
     if (!buf.anchored[i]) {
@@ -170,7 +228,7 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
         continue;
       }
       const double r = rays.range[i];
-      const Imath::V3d x = pose.position + rotate(pose.orientation, Imath::V3d(pattern.directions[i]) * r);
+      const Imath::V3d x = pose.position + to_world(pattern.directions[i]) * r;
       if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
         const double lo = std::min(r, rp), hi = std::max(r, rp);
         const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
@@ -185,9 +243,7 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     for (int k = 0; k < pattern.rows; ++k) {
       const std::size_t i = static_cast<std::size_t>(k) * cols + c;
       const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      if (m > 0)
-        set(m, b, pose.position + rotate(pose.orientation,
-                                         Imath::V3d(pattern.directions[i]) * (r_min + (m - 0.5) * bin)));
+      if (m > 0) set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
 }
@@ -201,13 +257,15 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   const std::uint64_t unanchored = noise_math::mix(seed ^ kUnanchoredSalt);
   const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
   const std::uint64_t key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
+  const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
+  const double per_spacing = 1.0 / spacing_;
   for (std::size_t i = 0; i < n; ++i) {
     const float v = intensity.values[i];
     std::complex<float> echo = 0.0f;
     if (v > 0.0f && std::isfinite(v)) {
       // An echo no ray's geometry places (a splat no pair of rays spans):
       // speckle frozen in the sonar's frame instead of the world's.
-      const std::complex<float> g = buf.anchored[i] ? scatterer_field(seed, buf.anchor[i], spacing_)
+      const std::complex<float> g = buf.anchored[i] ? field_of_cell(scatterers, buf.anchor[i], per_spacing)
                                                     : unit_gaussian(noise_math::mix(unanchored + i));
       echo = std::sqrt(v) * g;
     } else if (v > 0.0f) {
@@ -219,39 +277,9 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
     buf.re[i] = echo.real();
     buf.im[i] = echo.imag();
   }
-  // Along range (rows), then across beams (columns), each plane apart:
-  // whole rows at a time, contiguous float loops the compiler vectorises.
-  const int kr = static_cast<int>(range_kernel_.size() / 2);
-  for (int r = 0; r < rows; ++r) {
-    const std::size_t row = static_cast<std::size_t>(r) * cols;
-    float* out_re = buf.blurred_re.data() + row;
-    float* out_im = buf.blurred_im.data() + row;
-    std::fill(out_re, out_re + cols, 0.0f);
-    std::fill(out_im, out_im + cols, 0.0f);
-    for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k) {
-      const float h = range_kernel_[static_cast<std::size_t>(k + kr)];
-      const float* in_re = buf.re.data() + row + static_cast<std::ptrdiff_t>(k) * cols;
-      const float* in_im = buf.im.data() + row + static_cast<std::ptrdiff_t>(k) * cols;
-      for (int c = 0; c < cols; ++c) out_re[c] += h * in_re[c];
-      for (int c = 0; c < cols; ++c) out_im[c] += h * in_im[c];
-    }
-  }
-  const int kb = beam_radius_;
-  for (int r = 0; r < rows; ++r) {
-    const std::size_t row = static_cast<std::size_t>(r) * cols;
-    const float* in_re = buf.blurred_re.data() + row;
-    const float* in_im = buf.blurred_im.data() + row;
-    float* out_re = buf.re.data() + row;
-    float* out_im = buf.im.data() + row;
-    std::fill(out_re, out_re + cols, 0.0f);
-    std::fill(out_im, out_im + cols, 0.0f);
-    for (int o = -kb; o <= kb; ++o) {  // tap o of every beam c: in[c + o], in the fan
-      const float* h = beam_taps_.data() + static_cast<std::size_t>(o + kb) * cols;
-      const int lo = std::max(0, -o), hi = std::min(cols, cols - o);
-      for (int c = lo; c < hi; ++c) out_re[c] += h[c] * in_re[c + o];
-      for (int c = lo; c < hi; ++c) out_im[c] += h[c] * in_im[c + o];
-    }
-  }
+  // Along range (rows), then across beams (columns), each plane apart.
+  point_spread(rows, cols, range_kernel_.data(), static_cast<int>(range_kernel_.size() / 2), beam_taps_.data(),
+               beam_radius_, buf.re.data(), buf.im.data(), buf.blurred_re.data(), buf.blurred_im.data());
 }
 
 void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
