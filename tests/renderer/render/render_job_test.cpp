@@ -141,6 +141,23 @@ void expect_same_files(const fs::path& a, const fs::path& b, const std::vector<s
   }
 }
 
+// The run rendered into `one` with one thread, into `two` with two, and into
+// `split` in two parts, frames [0, at) then [at, end).
+void render_one_two_split(const Scene& scene, const Trajectory& traj, const SonarDescription& d, RenderSettings s,
+                          const fs::path& one, const fs::path& two, const fs::path& split, std::int64_t at) {
+  s.out_dir = one;
+  s.threads = 1;
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  s.out_dir = two;
+  s.threads = 2;
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  s.out_dir = split;
+  s.frames = FrameRange{0, at};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  s.frames = FrameRange{at, 100};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+}
+
 // Every integration scheme: the paper's, and footprint splatting with edge refinement (the presets').
 class RenderJobBytes : public ::testing::TestWithParam<ElevationScheme> {};
 
@@ -156,17 +173,7 @@ TEST_P(RenderJobBytes, SameWithOneOrTwoThreadsAndSplitRanges) {
 
   const std::string tag = std::to_string(static_cast<int>(GetParam()));
   const fs::path one = fresh_dir("one" + tag), two = fresh_dir("two" + tag), split = fresh_dir("split" + tag);
-  s.out_dir = one;
-  s.threads = 1;
-  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
-  s.out_dir = two;
-  s.threads = 2;
-  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
-  s.out_dir = split;
-  s.frames = FrameRange{0, 3};
-  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
-  s.frames = FrameRange{3, 100};
-  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  render_one_two_split(scene, traj, d, s, one, two, split, 3);
 
   std::vector<std::string> names = {"poses_gt.csv", "sonar.json"};
   for (int f = 0; f < 8; ++f) {
@@ -214,6 +221,30 @@ TEST_P(RenderJobBytes, SameWithOneOrTwoThreadsAndSplitRanges) {
 
 INSTANTIATE_TEST_SUITE_P(Schemes, RenderJobBytes,
                          ::testing::Values(ElevationScheme::Paper, ElevationScheme::Footprint));
+
+// The physically based models (speckle of 1.5 looks, propagation loss, TVG):
+// the same bytes with one or two threads and split frame ranges too.
+TEST(RenderJob, SpeckleLooksAndPropagationSameWithOneOrTwoThreads) {
+  const Scene scene = seabed_with_box();
+  const Trajectory traj = line_trajectory(6);
+  SonarDescription d = small_sonar();
+  d.elevation_scheme = ElevationScheme::Footprint;
+  d.noise.model = NoiseModel::Speckle;
+  d.noise.receiver_noise = 2.0;
+  d.noise.looks = 1.5;
+  d.propagation.spreading_exponent = 2.0;
+  d.propagation.frequency_khz = 900.0;
+  d.tvg.spreading_db_per_decade = 30.0;
+  d.gamma = 0.5;
+  RenderSettings s;
+  const fs::path one = fresh_dir("speckle_one"), two = fresh_dir("speckle_two"), split = fresh_dir("speckle_split");
+  render_one_two_split(scene, traj, d, s, one, two, split, 2);
+  std::vector<std::string> names = {"sonar.json"};
+  for (int f = 0; f < 6; ++f) names.push_back(frame_file_names(f, s.outputs).polar);
+  expect_same_files(one, two, names);
+  expect_same_files(one, split, names);
+  for (const auto& p : {one, two, split}) fs::remove_all(p);
+}
 
 TEST(RenderJob, RefusesToOverwriteAndLeavesTheDatasetAlone) {
   const Scene scene = seabed_with_box();
