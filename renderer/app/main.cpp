@@ -3,7 +3,9 @@
 // render core sees only the plain Scene, Trajectory and SonarDescription.
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <charconv>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <new>
@@ -17,6 +19,7 @@
 #include "common/process.h"
 #include "gltf/gltf_scene_loader.h"
 #include "progress_bar.h"
+#include "render/dataset_files.h"
 #include "render/render_job.h"
 #include "sonar/sonar_description.h"
 #include "trajectory/pose_csv.h"
@@ -54,13 +57,26 @@ std::string scene_in(const fs::path& dir) {
   return (dir / "scene.gltf").string();
 }
 
+// SIGINT/SIGTERM ask the run to stop between frames; a second one ends the
+// process at once (the handler resets itself).
+std::atomic<int> g_stop{0};
+extern "C" void on_stop_signal(int sig) { g_stop.store(sig); }
+
+void catch_stop_signals() {
+  struct sigaction sa = {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  for (int sig : {SIGINT, SIGTERM}) sigaction(sig, &sa, nullptr);
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"sonar-render " SONAR_VERSION ": forward-looking sonar images from a glTF scene and a trajectory",
                "sonar-render"};
   std::string scene, poses, sonar_spec, input_dir, out_dir, frames;
   int threads = 0;
   bool no_noise = false, exr = false, fan = false, overwrite = false, quiet = false, list = false;
-  bool allow_outside_uris = false;
+  bool allow_outside_uris = false, resume = false, merge = false;
   int fan_height = 0;
   std::string seed_text;
   app.add_option("--scene", scene, "glTF scene (.gltf or .glb), Z-up world after glTF's Y-up conversion");
@@ -88,7 +104,15 @@ int run(int argc, char** argv) {
                  "cap Embree's instruction set: machines with different CPUs then cast alike, e.g. the nodes of "
                  "a cluster splitting one trajectory")
       ->check(CLI::IsMember(sonar::embree_isa_names()));
-  app.add_flag("--overwrite", overwrite, "replace an existing dataset in the output folder");
+  auto* overwrite_opt =
+      app.add_flag("--overwrite", overwrite, "replace the dataset in the output folder (all of it, whatever --frames)");
+  app.add_flag("--resume", resume,
+               "finish an interrupted run (with --frames: that shard): render the frames its manifest does not "
+               "list as landed; refused when the description, seed or options differ")
+      ->excludes(overwrite_opt);
+  app.add_flag("--merge-shards", merge,
+               "merge the --out folder's manifest_frames_*.json into manifest.json, as a whole run writes it, "
+               "after checking that they agree and cover every pose with frames on disk");
   app.add_flag("-q,--quiet", quiet, "no progress bar, no summary");
   app.add_flag("--list-presets", list, "list the built-in sonar presets and exit");
   app.set_version_flag("--version", std::string(SONAR_VERSION));
@@ -120,6 +144,12 @@ int run(int argc, char** argv) {
     throw sonar::InputError("", "--embree-isa " + embree_isa,
                             std::string("this CPU does not have it (the best it has is ") +
                                 sonar::embree_isa_name(sonar::embree_isa_used(sonar::EmbreeIsa::Auto)) + ")");
+  if (merge) {
+    if (out_dir.empty()) throw sonar::InputError("", "", "--merge-shards needs --out");
+    const std::size_t n = sonar::merge_shard_manifests(out_dir, overwrite);
+    if (!quiet) std::printf("%zu frames -> %s\n", n, (fs::absolute(out_dir) / "manifest.json").c_str());
+    return 0;
+  }
   if (!input_dir.empty()) {
     if (!fs::is_directory(input_dir)) throw sonar::InputError(input_dir, "", "--input is not a folder");
     if (scene.empty()) scene = scene_in(input_dir);
@@ -150,22 +180,31 @@ int run(int argc, char** argv) {
       png_compression == "none" ? sonar::PngCompression::None : sonar::PngCompression::Huffman;
   settings.threads = threads;
   settings.overwrite = overwrite;
+  settings.resume = resume;
+  settings.stop = &g_stop;
   settings.embree_isa = isa;
   if (!frames.empty()) settings.frames = sonar::parse_frame_range(frames, "--frames");
 
   sonar::ProgressBar bar(stderr, !quiet);
   sonar::RenderReport report;
+  catch_stop_signals();
   try {
     report = sonar::run_render_job(loaded.scene, trajectory, sonar, {scene, poses, sonar_spec}, settings,
                                    [&bar](std::size_t done, std::size_t total) { bar.update(done, total); });
+  } catch (const sonar::Interrupted& e) {
+    bar.finish();
+    std::fprintf(stderr, "sonar-render: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const std::bad_alloc&) {
     throw sonar::OutputError(out_dir + ": out of memory while rendering (lower rays_per_beam, range_bins, "
                              "--fan-height or --threads)");
   }
   bar.finish();
   if (!quiet)
-    std::printf("%zu frames in %.2f s (%.1f frames/s) -> %s\n", report.frames, report.seconds,
-                report.seconds > 0 ? report.frames / report.seconds : 0.0, fs::absolute(out_dir).c_str());
+    std::printf("%zu frames in %.2f s (%.1f frames/s)%s -> %s\n", report.frames, report.seconds,
+                report.seconds > 0 ? report.frames / report.seconds : 0.0,
+                report.resumed ? (", " + std::to_string(report.resumed) + " already there").c_str() : "",
+                fs::absolute(out_dir).c_str());
   return 0;
 }
 

@@ -151,7 +151,7 @@ struct RayCaster::Impl {
   std::vector<ReflectivityMap> maps;
   bool textured = false;
 
-  std::size_t meshes_cast = 0;
+  std::vector<std::size_t> cast_indices;  // scene mesh indices in the acceleration structure
 
   Impl(const Scene& s, const std::vector<char>* include, EmbreeIsa isa, TextureFilter texture_filter)
       : scene(s), filter(texture_filter) {
@@ -179,7 +179,7 @@ struct RayCaster::Impl {
       const Mesh& m = scene.meshes[mesh_index];
       if (m.indices.size() < 3 || m.positions.empty()) continue;
       if (include && mesh_index < include->size() && !(*include)[mesh_index]) continue;
-      ++meshes_cast;
+      cast_indices.push_back(mesh_index);
       RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                    3 * sizeof(float), m.positions.size()));
@@ -441,7 +441,8 @@ EmbreeIsa embree_isa_used(EmbreeIsa cap) {
   return EmbreeIsa::Sse2;
 }
 
-std::size_t RayCaster::meshes_cast() const { return impl_->meshes_cast; }
+std::size_t RayCaster::meshes_cast() const { return impl_->cast_indices.size(); }
+const std::vector<std::size_t>& RayCaster::cast_mesh_indices() const { return impl_->cast_indices; }
 const Imath::V3d& RayCaster::origin() const { return impl_->origin; }
 bool RayCaster::has_reflectivity_textures() const { return impl_->textured; }
 const std::vector<ReflectivityMap>& RayCaster::reflectivity_maps() const { return impl_->maps; }

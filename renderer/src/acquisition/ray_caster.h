@@ -63,6 +63,8 @@ class RayCaster {
 
   // How many of the scene's meshes are in the acceleration structure.
   std::size_t meshes_cast() const;
+  // Their indices in the scene, ascending.
+  const std::vector<std::size_t>& cast_mesh_indices() const;
   // The centre of the scene's bounding box: geometry and rays are cast in
   // float coordinates relative to it.
   const Imath::V3d& origin() const;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <charconv>
+#include <csignal>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -18,6 +19,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "render/dataset_files.h"
 #include "render/run_checks.h"
 #include "trajectory/pose_csv.h"
 
@@ -72,6 +74,88 @@ nlohmann::json surface_ids(const Scene& scene) {
   return list;
 }
 
+std::vector<std::string> files_of(const FrameFileNames& names) {
+  std::vector<std::string> files{names.polar};
+  if (!names.fan.empty()) files.push_back(names.fan);
+  if (!names.layers.empty()) files.push_back(names.layers);
+  return files;
+}
+
+// Everything the manifest says but its frames and state.
+nlohmann::json manifest_head(const Scene& scene, const SonarDescription& sonar, const RunInputs& inputs,
+                             const RenderSettings& settings, const FrameRenderer& renderer) {
+  nlohmann::json manifest;
+  manifest["program"] = "sonar-render";
+  manifest["version"] = SONAR_VERSION;
+  manifest["inputs"] = {{"scene", inputs.scene}, {"poses", inputs.poses}, {"sonar", inputs.sonar}};
+  manifest["sonar"] = to_json(sonar);
+  // The meshes kept (scene indices), so that the shards of a run merge into
+  // the whole run's list.
+  manifest["meshes"] = {{"in_scene", scene.meshes.size()},
+                        {"within_reach", renderer.caster().meshes_cast()},
+                        {"kept", renderer.caster().cast_mesh_indices()}};
+  // Kernels for other instruction sets differ in the last bits of a hit.
+  manifest["embree"] = {{"max_isa", embree_isa_name(settings.embree_isa)},
+                        {"isa", embree_isa_name(embree_isa_used(settings.embree_isa))}};
+  const RunFileNames run_names = run_file_names(settings.frames);
+  manifest["ground_truth"] = run_names.poses;
+  manifest["sonar_description"] = run_names.sonar;
+  if (settings.frames) manifest["frame_range"] = range_text(settings.frames);
+  manifest["outputs"] = {{"polar_png", true},
+                         {"fan_png", settings.outputs.fan},
+                         {"fan_height", settings.outputs.fan ? renderer.outputs().fan_height : 0},
+                         {"layers_exr", settings.outputs.layers},
+                         {"png_compression", settings.outputs.png_compression == PngCompression::None ? "none" : "huffman"}};
+  if (settings.outputs.layers) {
+    const LayerRequest& req = renderer.layer_request();
+    nlohmann::json channels = {"range", "hit"};
+    if (req.reflectivity) channels.push_back("reflectivity");
+    if (req.incidence) channels.push_back("incidence");
+    if (req.normal) channels.insert(channels.end(), {"normal.X", "normal.Y", "normal.Z"});
+    if (req.surface_id) channels.push_back("surface_id");
+    manifest["layers"] = {
+        {"rays", {{"size", {renderer.pattern().rows, renderer.pattern().columns()}}, {"channels", channels}}},
+        {"image", {{"size", {sonar.range_bins, sonar.beams}}, {"channels", {"intensity", "final"}}}}};
+    if (req.surface_id) manifest["surface_ids"] = surface_ids(scene);
+  }
+  return manifest;
+}
+
+// The run's manifest, rewritten (atomically) as frames land: at most every
+// 0.2 s and never more than a tenth of the time, so that a long run does not
+// spend its time rewriting a long list.
+class ManifestWriter {
+ public:
+  ManifestWriter(fs::path path, nlohmann::json head, std::vector<nlohmann::json>& entries)
+      : path_(std::move(path)), head_(std::move(head)), entries_(entries) {}
+
+  void land(std::size_t index, nlohmann::json entry) {
+    entries_[index] = std::move(entry);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ >= std::max(std::chrono::duration<double>(0.2), 10 * cost_)) write(false);
+  }
+
+  void write(bool complete) {
+    const auto t0 = std::chrono::steady_clock::now();
+    nlohmann::json m = head_;
+    nlohmann::json frames = nlohmann::json::array();
+    for (const nlohmann::json& e : entries_)
+      if (!e.is_null()) frames.push_back(e);
+    m["frames"] = std::move(frames);
+    m["complete"] = complete;
+    write_file_atomically(path_, manifest_text(m));
+    last_ = std::chrono::steady_clock::now();
+    cost_ = last_ - t0;
+  }
+
+ private:
+  fs::path path_;
+  nlohmann::json head_;
+  std::vector<nlohmann::json>& entries_;  // per selected frame, null until landed
+  std::chrono::steady_clock::time_point last_{};
+  std::chrono::duration<double> cost_{0.0};
+};
+
 }  // namespace
 
 FrameRange parse_frame_range(const std::string& text, const std::string& source) {
@@ -111,24 +195,27 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   if (ec || !fs::is_directory(settings.out_dir))
     throw OutputError(settings.out_dir.string() + ": cannot create output folder" +
                       (ec ? ": " + ec.message() : std::string()));
-  if (!settings.overwrite)
+  const RunFileNames run_names = run_file_names(settings.frames);
+  const fs::path manifest_path = settings.out_dir / run_names.manifest;
+  if (!settings.overwrite && !settings.resume) {
     for (const Pose* p : selected) {
       const FrameFileNames names = frame_file_names(p->frame, settings.outputs);
       for (const std::string* n : {&names.polar, &names.fan, &names.layers})
         if (!n->empty() && fs::exists(settings.out_dir / *n))
-          throw OutputError((settings.out_dir / *n).string() + ": exists (pass --overwrite to replace the dataset)");
+          throw OutputError((settings.out_dir / *n).string() +
+                            ": exists (pass --resume to finish the run, --overwrite to replace the dataset)");
     }
+    if (fs::exists(manifest_path))
+      throw OutputError(manifest_path.string() +
+                        ": exists (pass --resume to finish the run, --overwrite to replace the dataset)");
+  }
 
   // The whole trajectory's ground truth (normalised quaternions), so runs
   // that split one trajectory agree on it.
   const std::string poses_csv = format_pose_csv(trajectory);
   const std::string sonar_json = to_json(sonar).dump(2) + "\n";
-  const RunFileNames run_names = run_file_names(settings.frames);
   check_run_file(settings.out_dir / run_names.poses, poses_csv, settings.overwrite);
   check_run_file(settings.out_dir / run_names.sonar, sonar_json, settings.overwrite);
-  if (!settings.overwrite && fs::exists(settings.out_dir / run_names.manifest))
-    throw OutputError((settings.out_dir / run_names.manifest).string() +
-                      ": exists (pass --overwrite to replace the dataset)");
 
   // What cannot be rendered is refused before the renderer allocates.
   check_fan_size(sonar, settings.outputs);
@@ -141,67 +228,87 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
                    settings.memory_available > 0 ? settings.memory_available : available_memory(), inputs.sonar);
   const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa);
   check_pose_precision(selected, renderer.caster().origin(), sonar, inputs.poses);
+
+  const nlohmann::json head = manifest_head(scene, sonar, inputs, settings, renderer);
+  // The folder's other runs must have rendered alike (the same bytes for a
+  // frame); --resume takes the frames its own manifest lists as landed.
+  std::map<std::int64_t, nlohmann::json> landed;
+  if (!settings.overwrite)
+    for (const fs::path& other : manifests_in(settings.out_dir)) {
+      const nlohmann::json m = read_manifest(other);
+      const std::string d = first_difference(run_identity(m), run_identity(head));
+      const bool own = other.filename() == run_names.manifest;
+      if (!d.empty())
+        throw OutputError(other.string() + ": field " + d + ": " +
+                          (own ? "the run to resume differs (--overwrite replaces it)"
+                               : "a run of another kind is in the folder (shards must be rendered alike; "
+                                 "--overwrite replaces the dataset)"));
+      if (own)
+        for (const nlohmann::json& e : m["frames"])
+          if (e.is_object() && e.contains("frame") && e["frame"].is_number_integer() && frame_landed(settings.out_dir, e))
+            landed.emplace(e["frame"].get<std::int64_t>(), e);
+    }
+
+  // From here on the folder changes. The description and ground truth go
+  // first, then a manifest of what has landed, kept current as frames do.
+  remove_stale_temp_files(settings.out_dir);
+  if (settings.overwrite) remove_dataset(settings.out_dir);
+  write_file_atomically(settings.out_dir / run_names.poses, poses_csv);
+  write_file_atomically(settings.out_dir / run_names.sonar, sonar_json);
+  std::vector<nlohmann::json> entries(selected.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < selected.size(); ++i) {
+    const auto it = landed.find(selected[i]->frame);
+    const FrameFileNames names = frame_file_names(selected[i]->frame, settings.outputs);
+    if (it != landed.end() && it->second == frame_entry(settings.out_dir, selected[i]->frame, selected[i]->time_s,
+                                                        files_of(names)))
+      entries[i] = it->second;
+    else
+      todo.push_back(i);
+  }
+  ManifestWriter manifest(manifest_path, head, entries);
+  manifest.write(todo.empty());
+
   tbb::task_arena arena(threads);
   tbb::enumerable_thread_specific<FrameBuffers> buffers;
-  std::mutex progress_mutex;
-  std::size_t done = 0;
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, selected.size(), [&](std::size_t i) {
-      FrameBuffers& b = buffers.local();
-      renderer.render(*selected[i], b);
-      renderer.write(*selected[i], b, settings.out_dir);
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      ++done;
-      if (progress) progress(done, selected.size());
+  std::mutex landing;
+  std::size_t done = selected.size() - todo.size();
+  const auto stopped = [&] { return settings.stop && settings.stop->load() != 0; };
+  try {
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t k) {
+        if (stopped()) return;  // between frames: the one under way lands
+        const Pose& pose = *selected[todo[k]];
+        FrameBuffers& b = buffers.local();
+        renderer.render(pose, b);
+        renderer.write(pose, b, settings.out_dir);
+        nlohmann::json entry = frame_entry(settings.out_dir, pose.frame, pose.time_s,
+                                           files_of(frame_file_names(pose.frame, settings.outputs)));
+        std::lock_guard<std::mutex> lock(landing);
+        manifest.land(todo[k], std::move(entry));
+        ++done;
+        if (progress) progress(done, selected.size());
+      });
     });
-  });
-
-  nlohmann::json manifest;
-  manifest["program"] = "sonar-render";
-  manifest["version"] = SONAR_VERSION;
-  manifest["inputs"] = {{"scene", inputs.scene}, {"poses", inputs.poses}, {"sonar", inputs.sonar}};
-  manifest["sonar"] = to_json(sonar);
-  manifest["meshes"] = {{"in_scene", scene.meshes.size()}, {"within_reach", renderer.caster().meshes_cast()}};
-  // Kernels for other instruction sets differ in the last bits of a hit.
-  manifest["embree"] = {{"max_isa", embree_isa_name(settings.embree_isa)},
-                        {"isa", embree_isa_name(embree_isa_used(settings.embree_isa))}};
-  manifest["ground_truth"] = run_names.poses;
-  manifest["sonar_description"] = run_names.sonar;
-  if (settings.frames) manifest["frame_range"] = range_text(settings.frames);
-  manifest["outputs"] = {{"polar_png", true},
-                         {"fan_png", settings.outputs.fan},
-                         {"layers_exr", settings.outputs.layers},
-                         {"png_compression", settings.outputs.png_compression == PngCompression::None ? "none" : "huffman"}};
-  if (settings.outputs.layers) {
-    const LayerRequest& req = renderer.layer_request();
-    nlohmann::json channels = {"range", "hit"};
-    if (req.reflectivity) channels.push_back("reflectivity");
-    if (req.incidence) channels.push_back("incidence");
-    if (req.normal) channels.insert(channels.end(), {"normal.X", "normal.Y", "normal.Z"});
-    if (req.surface_id) channels.push_back("surface_id");
-    manifest["layers"] = {
-        {"rays", {{"size", {renderer.pattern().rows, renderer.pattern().columns()}}, {"channels", channels}}},
-        {"image", {{"size", {sonar.range_bins, sonar.beams}}, {"channels", {"intensity", "final"}}}}};
-    if (req.surface_id) manifest["surface_ids"] = surface_ids(scene);
+  } catch (...) {
+    manifest.write(false);  // what did land stays usable
+    remove_own_temp_files(settings.out_dir);
+    throw;
   }
-  nlohmann::json frames = nlohmann::json::array();
-  for (const Pose* p : selected) {
-    const FrameFileNames names = frame_file_names(p->frame, settings.outputs);
-    nlohmann::json files = nlohmann::json::array({names.polar});
-    if (!names.fan.empty()) files.push_back(names.fan);
-    if (!names.layers.empty()) files.push_back(names.layers);
-    frames.push_back({{"frame", p->frame}, {"time_s", p->time_s}, {"files", files}});
+  const bool complete = done == selected.size();
+  manifest.write(complete);
+  if (!complete) {
+    remove_own_temp_files(settings.out_dir);
+    const int sig = settings.stop ? settings.stop->load() : 0;
+    throw Interrupted(sig, "interrupted" + std::string(sig == SIGTERM ? " (SIGTERM)" : sig == SIGINT ? " (SIGINT)" : "") +
+                               ": " + std::to_string(done) + " of " + std::to_string(selected.size()) +
+                               " frames landed, listed in " + manifest_path.string() + " (--resume finishes the run)");
   }
-  manifest["frames"] = frames;
 
   RenderReport report;
-  report.frames = selected.size();
-  for (const auto& [name, bytes] : {std::pair<std::string, std::string>{run_names.poses, poses_csv},
-                                    {run_names.sonar, sonar_json},
-                                    {run_names.manifest, manifest.dump(2) + "\n"}}) {
-    write_file_atomically(settings.out_dir / name, bytes);
-    report.run_files.push_back(settings.out_dir / name);
-  }
+  report.frames = todo.size();
+  report.resumed = selected.size() - todo.size();
+  report.run_files = {settings.out_dir / run_names.poses, settings.out_dir / run_names.sonar, manifest_path};
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
