@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,7 +18,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
+#include "render/dataset_files.h"
 #include "support/analytic_scene.h"
 
 namespace sonar {
@@ -233,6 +238,193 @@ TEST(RenderJob, RefusesToOverwriteAndLeavesTheDatasetAlone) {
   // No temporary file is left behind.
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
   fs::remove_all(dir);
+}
+
+// The folder's file names, but the run-independent ones a test leaves out.
+std::vector<std::string> names_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+nlohmann::json manifest_of(const fs::path& p) { return nlohmann::json::parse(bytes_of(p)); }
+
+// A full --overwrite over an earlier --exr --frames 0:5 run left its EXRs and
+// its manifest beside the new dataset.
+TEST(RenderJob, OverwriteReplacesTheWholeDataset) {
+  const Scene scene = seabed_with_box();
+  const Trajectory traj = line_trajectory(8);
+  SonarDescription d = small_sonar();
+  const fs::path dir = fresh_dir("overwrite_all");
+  RenderSettings s;
+  s.out_dir = dir;
+  s.outputs.layers = true;
+  s.frames = FrameRange{0, 5};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  ASSERT_TRUE(fs::exists(dir / "layers_000004.exr"));
+  std::ofstream(dir / "notes.txt") << "the user's";  // not the dataset's: stays
+  s.outputs.layers = false;
+  s.frames.reset();
+  s.overwrite = true;
+  d.seed = 2;
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  std::vector<std::string> expected = {"manifest.json", "notes.txt", "poses_gt.csv", "sonar.json"};
+  for (int f = 0; f < 8; ++f) expected.push_back(frame_file_names(f, s.outputs).polar);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(names_in(dir), expected);
+  EXPECT_EQ(manifest_of(dir / "manifest.json")["sonar"]["seed"], 2);
+  fs::remove_all(dir);
+}
+
+// A shard rendered with other options than the folder's others gave a mixed
+// dataset; now it is refused before anything is written, naming the field.
+TEST(RenderJob, ShardsOfAnotherKindAreRefused) {
+  const Scene scene = seabed_with_box();
+  const Trajectory traj = line_trajectory(6);
+  const SonarDescription d = small_sonar();
+  const fs::path dir = fresh_dir("shard_kinds");
+  RenderSettings s;
+  s.out_dir = dir;
+  s.frames = FrameRange{0, 3};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  const auto before = names_in(dir);
+  s.frames = FrameRange{3, 6};
+  const auto refused = [&](const RenderSettings& other, const std::string& field) {
+    try {
+      run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, other);
+      ADD_FAILURE() << field << ": accepted";
+    } catch (const OutputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("manifest_frames_0-3.json"), std::string::npos) << what;
+      EXPECT_NE(what.find(field), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+    EXPECT_EQ(names_in(dir), before);
+  };
+  RenderSettings other = s;
+  other.outputs.png_compression = PngCompression::None;
+  refused(other, "outputs.png_compression");
+  other = s;
+  other.outputs.fan = true;
+  refused(other, "outputs.fan");
+  other = s;
+  other.embree_isa = EmbreeIsa::Sse2;
+  refused(other, "embree.");
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);  // the same options: accepted
+  fs::remove_all(dir);
+}
+
+// Shards 0:3 and 3: merged are the whole run, byte for byte, though the first
+// box is culled in the first shard only (footprint reaches it from frame 3).
+TEST(RenderJob, MergedShardsAreTheWholeRun) {
+  const Scene scene = seabed_with_box();
+  const Trajectory traj = line_trajectory(8);
+  SonarDescription d = small_sonar();
+  d.elevation_scheme = ElevationScheme::Footprint;
+  d.edge_subdivisions = 16;
+  RenderSettings s;
+  s.outputs.layers = true;
+  const fs::path whole = fresh_dir("merge_whole"), split = fresh_dir("merge_split");
+  s.out_dir = whole;
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  s.out_dir = split;
+  s.frames = FrameRange{3, std::numeric_limits<std::int64_t>::max()};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  EXPECT_THROW(merge_shard_manifests(split, false), OutputError);  // frames 0-2 are in no shard yet
+  s.frames = FrameRange{0, 3};
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  EXPECT_EQ(manifest_of(split / "manifest_frames_0-3.json")["meshes"]["kept"], nlohmann::json({1, 2, 3}));
+  EXPECT_EQ(manifest_of(split / "manifest_frames_3-.json")["meshes"]["kept"], nlohmann::json({0, 1, 2, 3}));
+  EXPECT_EQ(merge_shard_manifests(split, false), 8u);
+  std::vector<std::string> names = names_in(whole);
+  expect_same_files(whole, split, names);
+  EXPECT_EQ(manifest_of(split / "manifest.json")["meshes"]["within_reach"], 4);
+  // Kept after the merge, the shard manifests are all the merged folder adds.
+  std::vector<std::string> extra = {"manifest_frames_0-3.json", "manifest_frames_3-.json"};
+  names.insert(names.end(), extra.begin(), extra.end());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names_in(split), names);
+  EXPECT_EQ(merge_shard_manifests(split, false), 8u);  // again: the same bytes, no overwrite
+
+  // A frame whose file went, or a shard whose entry disagrees, is named.
+  fs::rename(split / "frame_000005.png", split / "kept.png");
+  try {
+    merge_shard_manifests(split, true);
+    ADD_FAILURE() << "merged without frame 5";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("manifest_frames_3-.json: frame 5"), std::string::npos) << e.what();
+  }
+  fs::rename(split / "kept.png", split / "frame_000005.png");
+  nlohmann::json m = manifest_of(split / "manifest_frames_0-3.json");
+  m["sonar"]["seed"] = 7;
+  std::ofstream(split / "manifest_frames_0-3.json") << m.dump(2);
+  try {
+    merge_shard_manifests(split, true);
+    ADD_FAILURE() << "merged shards of different seeds";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("manifest_frames_3-.json: field sonar.seed"), std::string::npos) << e.what();
+  }
+  for (const auto& p : {whole, split}) fs::remove_all(p);
+}
+
+// Stopped between frames (what a signal does), a run leaves a manifest of
+// the frames that landed and no temporary file; --resume renders the rest,
+// and the folder is then the uninterrupted run's, byte for byte.
+TEST(RenderJob, StoppedRunResumesToTheWholeRunsBytes) {
+  const Scene scene = seabed_with_box();
+  const Trajectory traj = line_trajectory(8);
+  const SonarDescription d = small_sonar();
+  const fs::path whole = fresh_dir("resume_whole"), part = fresh_dir("resume_part");
+  RenderSettings s;
+  s.outputs.fan = true;
+  s.threads = 1;
+  s.out_dir = whole;
+  run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  std::atomic<int> stop{0};
+  s.out_dir = part;
+  s.stop = &stop;
+  fs::create_directories(part);
+  // A temporary a killed run of an earlier version left, and one of a live writer.
+  const std::string dead = ".frame_000001.tmp-999999999-0.png";
+  const std::string live = ".frame_000002.tmp-" + std::to_string(::getppid()) + "-0.png";
+  for (const auto& n : {dead, live}) std::ofstream(part / n) << "partial";
+  try {
+    run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s, [&](std::size_t done, std::size_t) {
+      if (done == 3) stop = SIGTERM;
+    });
+    ADD_FAILURE() << "not interrupted";
+  } catch (const Interrupted& e) {
+    EXPECT_EQ(e.signal(), SIGTERM);
+  }
+  const nlohmann::json m = manifest_of(part / "manifest.json");
+  EXPECT_EQ(m["complete"], false);
+  ASSERT_EQ(m["frames"].size(), 3u);  // one thread: the frame under way was the third
+  for (const auto& e : m["frames"]) EXPECT_TRUE(frame_landed(part, e)) << e;
+  EXPECT_EQ(manifest_of(part / "sonar.json"), to_json(d));
+  EXPECT_FALSE(fs::exists(part / dead));
+  EXPECT_TRUE(fs::exists(part / live));
+  fs::remove(part / live);
+  // Without --resume the run is refused; a frame file of a frame the manifest
+  // does not list is rendered again.
+  s.stop = nullptr;
+  EXPECT_THROW(run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s), OutputError);
+  std::ofstream(part / "frame_000006.png") << "not a frame";
+  s.resume = true;
+  SonarDescription other = d;
+  other.seed = 5;
+  try {
+    run_render_job(scene, traj, other, {"scene", "poses", "sonar"}, s);
+    ADD_FAILURE() << "resumed with another seed";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sonar.json"), std::string::npos) << e.what();
+  }
+  const RenderReport r = run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
+  EXPECT_EQ(r.frames, 5u);
+  EXPECT_EQ(r.resumed, 3u);
+  EXPECT_EQ(names_in(part), names_in(whole));
+  expect_same_files(whole, part, names_in(whole));
+  for (const auto& p : {whole, part}) fs::remove_all(p);
 }
 
 TEST(RenderJob, EmptyFrameSelectionIsAnInputError) {
