@@ -66,12 +66,12 @@ class ResumeCli : public ::testing::Test {
                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // The bundled example's first 80 poses: long enough on one thread to be
+    // The bundled example's first 150 poses: long enough on one thread to be
     // caught mid-way, short enough for a test.
     std::ifstream in(kExample / "poses.csv");
     std::ofstream out(dir_ / "poses.csv");
     std::string line;
-    for (int i = 0; i <= 80 && std::getline(in, line); ++i) out << line << "\n";
+    for (int i = 0; i <= 150 && std::getline(in, line); ++i) out << line << "\n";
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -136,12 +136,12 @@ class ResumeCli : public ::testing::Test {
 // Killed after 5 frames landed (manifest and all), then --resume: all files
 // as an uninterrupted run wrote them. The same for a shard (--frames).
 TEST_F(ResumeCli, SigkillThenResumeGivesTheWholeRunsBytes) {
-  for (const std::vector<std::string>& range : {std::vector<std::string>{}, std::vector<std::string>{"--frames", "10:70"}}) {
+  for (const std::vector<std::string>& range : {std::vector<std::string>{}, std::vector<std::string>{"--frames", "10:140"}}) {
     const fs::path whole = dir_ / "whole", part = dir_ / "part";
     fs::remove_all(whole);
     fs::remove_all(part);
     ASSERT_EQ(run(whole, range).exit_code, 0);
-    const std::string manifest = range.empty() ? "manifest.json" : "manifest_frames_10-70.json";
+    const std::string manifest = range.empty() ? "manifest.json" : "manifest_frames_10-140.json";
     const pid_t pid = spawn(part, range);
     ASSERT_TRUE(wait_for(pid, [&] { return frames_listed(part / manifest) >= 5; })) << bytes_of(dir_ / "log.txt");
     EXPECT_EQ(end(pid, SIGKILL), 128 + SIGKILL);
