@@ -56,11 +56,19 @@ std::string read_file(const fs::path& p) {
 }
 
 // Per-run files may already be there from another run of the same dataset
-// (a split frame range): the same bytes are no overwrite.
+// (a split frame range): the same bytes are no overwrite. A JSON file that
+// differs is named with its first differing field (e.g. the seed).
 void check_run_file(const fs::path& path, const std::string& bytes, bool overwrite) {
   if (overwrite || !fs::exists(path)) return;
-  if (read_file(path) != bytes)
-    throw OutputError(path.string() + ": exists with other content (pass --overwrite to replace it)");
+  const std::string there = read_file(path);
+  if (there == bytes) return;
+  std::string field;
+  if (path.extension() == ".json") {
+    const nlohmann::json a = nlohmann::json::parse(there, nullptr, false), b = nlohmann::json::parse(bytes, nullptr, false);
+    if (!a.is_discarded() && !b.is_discarded()) field = "field " + first_difference(a, b) + ": ";
+  }
+  throw OutputError(path.string() + ": " + field +
+                    "exists with other content, another run's (pass --overwrite to replace the dataset)");
 }
 
 // What the layers' surface_id values stand for: one entry per object (glTF

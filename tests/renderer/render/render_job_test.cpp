@@ -417,7 +417,7 @@ TEST(RenderJob, StoppedRunResumesToTheWholeRunsBytes) {
     run_render_job(scene, traj, other, {"scene", "poses", "sonar"}, s);
     ADD_FAILURE() << "resumed with another seed";
   } catch (const OutputError& e) {
-    EXPECT_NE(std::string(e.what()).find("sonar.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sonar.json: field seed (1 against 5)"), std::string::npos) << e.what();
   }
   const RenderReport r = run_render_job(scene, traj, d, {"scene", "poses", "sonar"}, s);
   EXPECT_EQ(r.frames, 5u);
