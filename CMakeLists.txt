@@ -11,11 +11,22 @@ endif()
 option(SONAR_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SONAR_BUILD_BENCHMARKS "Build the Google Benchmark target" ON)
 option(SONAR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SONAR_BUILD_FUZZERS "Build the libFuzzer fuzz targets (tests/fuzz/; clang), everything instrumented with ASan and UBSan" OFF)
 
 if(SONAR_SANITIZE)
   # float-cast-overflow (a NaN or out-of-range float cast to an integer) is
   # not part of GCC's "undefined" group.
   add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+endif()
+if(SONAR_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SONAR_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh)")
+  endif()
+  # Coverage feedback for libFuzzer in every library of the project, not
+  # only in the fuzz targets' own files.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined,float-cast-overflow -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined,float-cast-overflow)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
@@ -84,4 +95,7 @@ if(SONAR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(SONAR_BUILD_TESTS OR SONAR_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

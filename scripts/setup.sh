@@ -18,9 +18,10 @@ if [ "${SONAR_SKIP_BLENDER:-0}" != 1 ]; then
   packages+=(blender gimp-data-extras fonts-dejavu-core)
 fi
 # What only the tests need (scripts/test.sh sets SONAR_TEST_PACKAGES=1):
-# debootstrap, for the Debian 13 root of scripts/test_debian13.sh.
+# debootstrap, for the Debian 13 root of scripts/test_debian13.sh; clang and
+# its runtime libraries (libFuzzer), for scripts/fuzz.sh.
 if [ "${SONAR_TEST_PACKAGES:-0}" = 1 ]; then
-  packages+=(debootstrap)
+  packages+=(debootstrap clang libclang-rt-dev)
 fi
 
 missing=()

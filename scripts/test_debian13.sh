@@ -94,9 +94,10 @@ else  # a checkout without git (an unpacked archive): all but the build and outp
 fi
 start=$SECONDS
 status=0
-# The sanitizer pass runs on the host (scripts/test.sh): it checks the
-# project's code, not the platform, and would double this run's time.
-in_root "$root" /usr/bin/env SONAR_SKIP_SANITIZERS=1 /bin/bash -c 'cd "$1" && shift && scripts/test.sh "$@"' bash \
+# The sanitizer pass and the fuzz run are the host's (scripts/test.sh): they
+# check the project's code, not the platform, and would double this run's
+# time (the fuzz targets' corpus replay is part of the suite and runs here).
+in_root "$root" /usr/bin/env SONAR_SKIP_SANITIZERS=1 SONAR_SKIP_FUZZ=1 /bin/bash -c 'cd "$1" && shift && scripts/test.sh "$@"' bash \
   "$work" "$@" || status=$?
 echo "test_debian13.sh: Debian $suite build and tests in $((SECONDS - start)) s (exit $status)"
 [ $status = 0 ] || exit $status

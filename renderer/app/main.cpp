@@ -18,6 +18,7 @@
 #include "gltf/gltf_scene_loader.h"
 #include "progress_bar.h"
 #include "render/render_job.h"
+#include "render/run_checks.h"
 #include "sonar/sonar_description.h"
 #include "trajectory/pose_csv.h"
 
@@ -137,7 +138,8 @@ int run(int argc, char** argv) {
   if (*seed_opt) sonar.seed = parse_seed(seed_text);
   if (no_noise) sonar.noise.model = sonar::NoiseModel::None;
   const sonar::Trajectory trajectory = reading(poses, [&] { return sonar::load_pose_csv(poses); });
-  sonar::SceneLoadResult loaded = reading(scene, [&] { return sonar::load_gltf_scene(scene, allow_outside_uris); });
+  sonar::SceneLoadResult loaded =
+      reading(scene, [&] { return sonar::load_gltf_scene(scene, allow_outside_uris, sonar::available_memory()); });
   if (!quiet)
     for (const std::string& w : loaded.warnings) sonar::warn(w);
 

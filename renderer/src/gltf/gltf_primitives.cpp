@@ -172,6 +172,12 @@ Mesh build_mesh(const Context& ctx, const MeshInstance& instance, int primitive,
     if (a == -1)
       ctx.fail(user + ".attributes", "its material " + element("materials", p.material) + " reads " + name +
                                          ", which the primitive does not have");
+    // glTF numbers a primitive's sets from 0 without gaps (spec 3.7.2.1), so
+    // a set is below the primitive's attribute count; Mesh::texcoords holds
+    // one entry per set up to the highest read.
+    if (static_cast<std::size_t>(set) >= p.attributes.size())
+      ctx.fail(user + ".attributes." + name, "TEXCOORD sets are numbered from 0 without gaps, but the primitive has " +
+                                                 std::to_string(p.attributes.size()) + " attributes in all");
     const std::vector<float> uv = read_attribute(ctx, a, attrs + name, TINYGLTF_TYPE_VEC2, true, n);
     if (mesh.texcoords.size() <= static_cast<std::size_t>(set)) mesh.texcoords.resize(static_cast<std::size_t>(set) + 1);
     std::vector<Imath::V2f>& out = mesh.texcoords[static_cast<std::size_t>(set)];

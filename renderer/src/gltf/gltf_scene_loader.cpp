@@ -10,7 +10,19 @@
 
 namespace sonar {
 
-SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside) {
+namespace {
+
+std::uint64_t mesh_bytes(const Mesh& m) {
+  std::uint64_t bytes = sizeof(Mesh) + m.name.size() + m.node_name.size() + m.positions.size() * sizeof(Imath::V3d) +
+                        m.indices.size() * sizeof(std::uint32_t) + m.normals.size() * sizeof(Imath::V3f) +
+                        m.tangents.size() * sizeof(Imath::V4f);
+  for (const auto& set : m.texcoords) bytes += set.size() * sizeof(Imath::V2f);
+  return bytes;
+}
+
+}  // namespace
+
+SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside, std::uint64_t memory_limit) {
   const tinygltf::Model model = gltf::parse_gltf_file(path, allow_uris_outside);
   SceneLoadResult result;
   const gltf::Context ctx{path, model, result.warnings};
@@ -21,6 +33,7 @@ SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside
   for (std::size_t i = 0; i < model.meshes.size(); ++i) reported[i].resize(model.meshes[i].primitives.size());
 
   const std::vector<gltf::MeshInstance> instances = gltf::mesh_instances(ctx);
+  std::uint64_t loaded_bytes = 0;
   for (const gltf::MeshInstance& instance : instances) {
     const int mesh = model.nodes[static_cast<std::size_t>(instance.node)].mesh;
     const std::vector<tinygltf::Primitive>& primitives = model.meshes[static_cast<std::size_t>(mesh)].primitives;
@@ -43,6 +56,12 @@ SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside
         reported[mesh][j] = true;
       }
       Mesh m = gltf::build_mesh(ctx, instance, static_cast<int>(j), materials);
+      loaded_bytes += mesh_bytes(m);
+      if (memory_limit > 0 && loaded_bytes > memory_limit)
+        ctx.fail(gltf::element("nodes", instance.node),
+                 "its instance of " + gltf::element("meshes", mesh) + " brings the loaded meshes to " +
+                     std::to_string(loaded_bytes >> 20) + " MiB, more than the " + std::to_string(memory_limit >> 20) +
+                     " MiB of memory available (each node instancing a mesh holds a copy of it)");
       if (!m.indices.empty()) result.scene.meshes.push_back(std::move(m));
     }
   }

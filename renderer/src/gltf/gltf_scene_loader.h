@@ -1,5 +1,6 @@
 #pragma once
 // glTF 2.0 (.gltf with external or embedded buffers, .glb) -> Scene.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,13 @@ struct SceneLoadResult {
 // (the mesh is loaded in its bind pose / base shape).
 // External buffers and images must lie inside the scene file's folder
 // unless `allow_uris_outside` (see parse_gltf_file).
-SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside = false);
+//
+// `memory_limit` (bytes; 0: none) bounds the loaded meshes: each node
+// instancing a mesh gets its own copy in world coordinates, so a small file
+// whose nodes instance a large mesh many times could ask for any amount of
+// memory. Loading stops with an InputError naming the node whose instance
+// crosses the limit.
+SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside = false,
+                                std::uint64_t memory_limit = 0);
 
 }  // namespace sonar
