@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Writes the fuzz targets' seed corpus (tests/fuzz/corpus/): small valid and
-near-valid glTF/GLB scenes, pose CSVs and sonar descriptions. Deterministic:
-running it again gives the same files.
+near-valid glTF/GLB scenes, pose CSVs and sonar descriptions, each near-valid
+one (near_*) with the error it must get in NAME.expect (replay_main.cpp).
+Deterministic: running it again gives the same files.
 
     /usr/bin/python3 tests/fuzz/make_corpus.py
 
@@ -285,12 +286,34 @@ def sonar_seeds():
     (d / "near_syntax.json").write_text('{"beams": 8,, }')
 
 
+# What the readers must say of the near-valid seeds.
+EXPECTED = {
+    "gltf_scene": {"near_count_past_view.gltf": "accessors[0]: 1000 elements of 12 bytes",
+                   "near_deep.gltf": "JSON nested deeper than 256 levels",
+                   "near_missing_buffer.gltf": "buffers[0] (missing.bin): cannot open the buffer file",
+                   "near_truncated.glb": "GLB header: header says 428 bytes but the file has 421"},
+    "pose_csv": {"near_bad_quote.csv": "line 2: a quoted field that starts on this line is never closed",
+                 "near_decreasing.csv": "line 3, column frame: frame 4 does not follow frame 5",
+                 "near_far.csv": "line 2: position (1e+09, 0, 0)",
+                 "near_word.csv": "line 3, column qx: 'abc' is not a number"},
+    "sonar_description": {"near_duplicate_field.json": "field beams: appears twice",
+                          "near_huge_seed.json": "field seed: must be an unsigned 64-bit integer",
+                          "near_syntax.json": "line 1, column 13: invalid JSON",
+                          "near_tiny_max.json": "field intensity.max: must be at least 7.5e-37",
+                          "near_unknown_field.json": "field beamz: unknown field",
+                          "near_zero_beams.json": "field beams: must be between 1 and 65536, got 0"},
+}
+
+
 def main():
     for sub in ("gltf_scene", "pose_csv", "sonar_description"):
         (CORPUS / sub).mkdir(parents=True, exist_ok=True)
     gltf_seeds()
     pose_seeds()
     sonar_seeds()
+    for sub, expected in EXPECTED.items():
+        for name, text in expected.items():
+            (CORPUS / sub / (name + ".expect")).write_text(text + "\n")
 
 
 if __name__ == "__main__":

@@ -3,10 +3,9 @@
 // Every file is one input (folders: their files but hidden ones, sorted by
 // name). An input beside which lies NAME.expect must have the outcome that
 // file states: the word "accepted", or text the error message must contain.
-// Exit 1 when an
-// input ends in an exception other than the project's located errors or does
-// not have its expected outcome; a crash ends the program (the input it was
-// replaying is the last one printed).
+// Exit 1 when an input ends in an exception other than the project's
+// located errors or does not have its expected outcome; a crash ends the
+// program (the input it was replaying is the last one printed).
 #include <algorithm>
 #include <cstdio>
 #include <exception>

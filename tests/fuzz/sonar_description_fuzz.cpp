@@ -85,6 +85,7 @@ std::string fuzz_input(std::string_view data) {
     const std::int64_t rays = std::int64_t(d.beams) * d.azimuth_samples * d.rays_per_beam * d.edge_subdivisions;
     if (rays > kMaxRenderedRays || std::int64_t(d.beams) * d.range_bins > kMaxRenderedPixels) return;
     Pose pose;
+    pose.position = Imath::V3d(0.0);  // Imath vectors start uninitialised
     pose.orientation.setAxisAngle(Imath::V3d(0, 1, 0), 0.4);  // pitched down
     pose.frame = 3;
     pose.line = 2;
