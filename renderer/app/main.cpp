@@ -59,7 +59,7 @@ int run(int argc, char** argv) {
                "sonar-render"};
   std::string scene, poses, sonar_spec, input_dir, out_dir, frames;
   int threads = 0;
-  bool no_noise = false, exr = false, fan = false, overwrite = false, quiet = false, list = false;
+  bool no_noise = false, exr = false, ground_truth = false, fan = false, overwrite = false, quiet = false, list = false;
   bool allow_outside_uris = false;
   int fan_height = 0;
   std::string seed_text;
@@ -76,6 +76,9 @@ int run(int argc, char** argv) {
   app.add_flag("--no-noise", no_noise, "no noise: the final image is the clamped intensity");
   auto* seed_opt = app.add_option("--seed", seed_text, "random seed, 0 to 2^64 - 1 (overrides the sonar description's)");
   app.add_flag("--exr", exr, "write a multi-layer EXR per frame (ray layers and float images)");
+  app.add_flag("--ground-truth", ground_truth,
+               "also write the per-pixel ground truth into the EXR's image part (elevation and its spread, 3-D "
+               "point, object id and share, shadow); implies --exr");
   app.add_flag("--fan", fan, "write a Cartesian fan PNG per frame");
   app.add_option("--fan-height", fan_height, "fan image height in pixels, 1 to 65536 (default: range bins)")
       ->check(CLI::Range(1, kMaxFanHeight));
@@ -143,7 +146,8 @@ int run(int argc, char** argv) {
 
   sonar::RenderSettings settings;
   settings.out_dir = out_dir;
-  settings.outputs.layers = exr;
+  settings.outputs.layers = exr || ground_truth;
+  settings.outputs.ground_truth = ground_truth;
   settings.outputs.fan = fan;
   settings.outputs.fan_height = fan_height;
   settings.outputs.png_compression =

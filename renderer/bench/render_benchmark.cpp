@@ -118,7 +118,9 @@ void BM_BareEmbree(benchmark::State& state, const char* preset, bool packets) {
 // over the same poses (the renderer's frame loop runs these in
 // this order). Casting includes the per-hit shading; BareCast is the
 // baseline's casting of the same rays.
-enum class Stage { BareCast, Cast, FormImage, Noise, WritePng };
+// FormImageTruth: image formation recording the per-pixel ground truth
+// (--ground-truth), finished as FrameRenderer does.
+enum class Stage { BareCast, Cast, FormImage, FormImageTruth, Noise, WritePng };
 
 void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   const Inputs& in = inputs();
@@ -130,21 +132,26 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   const sonar::RayPattern pattern = sonar::make_ray_pattern(sonar);
   const sonar::LayerRequest request = sonar::layers_needed(sonar, caster.has_reflectivity_textures());
   const sonar::ReflectivityMaps* maps = request.texture_footprint ? &caster.reflectivity_maps() : nullptr;
+  sonar::LayerRequest truth_request = request;
+  truth_request.surface_id = true;
+  const sonar::LayerRequest& cast_request = stage == Stage::FormImageTruth ? truth_request : request;
   // Footprint with edge refinement: casting includes finding the depth jumps
   // and casting their sub-rays; image formation integrates through them.
   const bool refine = sonar.elevation_scheme == sonar::ElevationScheme::Footprint && sonar.edge_subdivisions > 1;
   auto cast = [&](const sonar::Pose& pose, sonar::RayLayers& layers, sonar::EdgeRefinement& refinement) {
-    caster.cast(pose, pattern, request, layers);
+    caster.cast(pose, pattern, cast_request, layers);
     if (!refine) return;
     sonar::find_depth_jumps(pattern, layers, sonar, sonar.edge_subdivisions, refinement);
-    caster.cast(pose, refinement.rays, request, refinement.layers);
+    caster.cast(pose, refinement.rays, cast_request, refinement.layers);
   };
-  auto form = [&](const sonar::RayLayers& layers, const sonar::EdgeRefinement& refinement, sonar::IntensityImage& image) {
+  auto form = [&](const sonar::RayLayers& layers, const sonar::EdgeRefinement& refinement, sonar::IntensityImage& image,
+                  sonar::EchoRecorder* echoes = nullptr) {
     if (refine)
-      sonar::form_image(pattern, layers, sonar, refinement, image, maps);
+      sonar::form_image(pattern, layers, sonar, refinement, image, maps, echoes);
     else
-      sonar::form_image(pattern, layers, sonar, image, maps);
+      sonar::form_image(pattern, layers, sonar, image, maps, echoes);
   };
+  const std::vector<std::uint32_t> object_ids(in.scene.meshes.size(), 1u);
   const auto writer = sonar::make_png_writer();
   const fs::path out = fs::temp_directory_path() / ("sonar_bench_stage_" + std::to_string(::getpid()));
   fs::create_directories(out);
@@ -172,6 +179,8 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   sonar::IntensityImage image;
   sonar::FinalImage final_image;
   sonar::GrayImage gray;
+  sonar::EchoRecorder echoes;
+  sonar::PixelTruth truth;
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i++ % poses.size();
@@ -184,6 +193,10 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
         break;
       case Stage::FormImage:
         form(rays[k], refinements[k], image);
+        break;
+      case Stage::FormImageTruth:
+        form(rays[k], refinements[k], image, &echoes);
+        echoes.finish(pattern, rays[k], sonar, poses[k], object_ids, truth);
         break;
       case Stage::Noise:
         noise(k, final_image);
@@ -227,11 +240,15 @@ BENCHMARK_CAPTURE(BM_BareEmbree, PaperOneRayAtATime, "didson300_paper", false)
 BENCHMARK_CAPTURE(BM_Stage, Paper_BareCast, "didson300_paper", Stage::BareCast)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Paper_Cast, "didson300_paper", Stage::Cast)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Paper_FormImage, "didson300_paper", Stage::FormImage)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Paper_FormImageTruth, "didson300_paper", Stage::FormImageTruth)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Paper_Noise, "didson300_paper", Stage::Noise)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Paper_WritePng, "didson300_paper", Stage::WritePng)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_BareCast, "didson300", Stage::BareCast)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_Cast, "didson300", Stage::Cast)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_FormImage, "didson300", Stage::FormImage)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, Default_FormImageTruth, "didson300", Stage::FormImageTruth)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_Noise, "didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_WritePng, "didson300", Stage::WritePng)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Realism_Noise, "realism:didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);

@@ -43,10 +43,29 @@ void check_layout(const RayPattern& pattern, const RayLayers& layers) {
                                 ") do not match the ray pattern or lack reflectivity/incidence");
 }
 
+// The one place where both schemes deposit a pixel's echo: `value` into
+// its sum and, when the run records echoes, the contribution `where`
+// describes (where.echo(value) is only worked out then).
+template <class Where>
+inline void deposit_echo(std::vector<double>& sums, EchoRecorder* echoes, std::size_t pixel, double value,
+                         const Where& where) {
+  sums[pixel] += value;
+  if (echoes) echoes->add(pixel, where.echo(value));
+}
+
+// A contribution from one point: a ray's hit (or a part of an elevation
+// interval deposited at one range).
+struct PointEcho {
+  double elevation = 0.0, range = 0.0;
+  Imath::V3d dir{0.0, 0.0, 0.0};  // unit, body frame
+  std::uint32_t mesh = 0;
+  Echo echo(double value) const { return {value, elevation, 0.0, dir * range, mesh}; }
+};
+
 // Paper and stratified schemes (eq. 2-3): each hit adds w * C * L to the bin
 // of its range in its beam's column.
 void deposit_points(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                    std::vector<double>& sums) {
+                    std::vector<double>& sums, EchoRecorder* echoes) {
   const int cols = pattern.columns();
   const int M = d.range_bins;
   const RangeBinner bin_of(d);
@@ -57,8 +76,12 @@ void deposit_points(const RayPattern& pattern, const RayLayers& layers, const So
       if (!layers.hit[i]) continue;
       const int m = bin_of(layers.range[i]);
       if (m == 0) continue;
-      sums[static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples] +=
-          static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i];
+      PointEcho where;
+      if (echoes)
+        where = {pattern.elevation_rad[i], layers.range[i], Imath::V3d(pattern.directions[i]),
+                 layers.surface_id.empty() ? 0u : layers.surface_id[i]};
+      deposit_echo(sums, echoes, static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples,
+                   static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i], where);
     }
   }
 }
@@ -130,6 +153,29 @@ struct Interval {
   Imath::V3d split;     // Crease, Jump: where a's part ends and b's begins
 };
 
+// A contribution from one range bin's part of an elevation interval on a
+// plane (on_plane), or else from one point: on a plane, |sin psi| runs from
+// g0 to g1 on one side (the sign `side`) of the foot of the perpendicular,
+// psi = phi - psi0, at ranges R = q / cos psi, the mass uniform in sin psi.
+// Its elevation is the one at the mean sine, its variance that of psi over
+// the span, its point the plane's at that elevation in the column `axis`.
+struct SpanEcho {
+  PointEcho point;  // its mesh also when on_plane
+  bool on_plane = false;
+  double psi0 = 0.0, q = 0.0, side = 1.0, g0 = 0.0, g1 = 0.0;
+  Imath::V2d axis{1.0, 0.0};
+  Echo echo(double value) const {
+    if (!on_plane) return point.echo(value);
+    const double g = 0.5 * (g0 + g1);
+    const double cos_psi = std::sqrt(std::max(1e-300, (1.0 - g) * (1.0 + g)));
+    const double phi = psi0 + side * std::asin(std::min(g, 1.0));
+    const double width = (g1 - g0) / cos_psi;  // of the span in psi
+    const double range = q / cos_psi, c = std::cos(phi);
+    return {value, phi, width * width / 12.0, Imath::V3d(c * axis.x, c * axis.y, std::sin(phi)) * range,
+            point.mesh};
+  }
+};
+
 // A sample with its tangent plane, computed once per ray (each ray bounds
 // two intervals).
 struct Ray {
@@ -140,8 +186,8 @@ struct Ray {
 class FootprintSplatter {
  public:
   FootprintSplatter(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                    std::vector<double>* sums, const ReflectivityMaps* maps)
-      : pattern_(pattern), layers_(layers), sums_(sums), maps_(maps), beams_(pattern.beams), M_(d.range_bins),
+                    std::vector<double>* sums, const ReflectivityMaps* maps, EchoRecorder* echoes = nullptr)
+      : pattern_(pattern), layers_(layers), sums_(sums), maps_(maps), echoes_(echoes), beams_(pattern.beams), M_(d.range_bins),
         rmin_(d.range_min_m), rmax_(d.range_max_m), bin_width_((d.range_max_m - d.range_min_m) / d.range_bins),
         bins_per_metre_(d.range_bins / (d.range_max_m - d.range_min_m)),
         // Weight per radian of elevation around a ray. Normalized: w / extent
@@ -254,12 +300,22 @@ class FootprintSplatter {
   }
 
   void add(int m, int beam, double value) {
-    (*sums_)[static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam] += value;
+    deposit_echo(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value, where_);
+  }
+  // What the deposits that follow come from, when echoes are recorded: the
+  // mesh, the plane and its side (each span's sines are set per bin).
+  void from_mesh(std::uint32_t mesh) {
+    if (echoes_) where_.point.mesh = mesh;
+  }
+  double from_side(double side) {
+    if (echoes_) where_.side = side;
+    return side;
   }
 
   // The elevation extent `extent` of a sample, all at its own range.
   void deposit(const Sample& s, double extent, int beam) {
     if (!s.hit || !(extent > 0.0)) return;
+    if (echoes_) where_ = {{s.phi, s.range, s.dir, s.surface}};
     const int m = range_bin(s.range, rmin_, rmax_, M_);
     if (m != 0) add(m, beam, s.density * extent * s.value);
   }
@@ -330,6 +386,7 @@ class FootprintSplatter {
       if (g_next > g_prev) {
         double x_next = 0.0;
         if constexpr (Reflect::kVaries) x_next = reflect.at(g_next, r_next);
+        if (echoes_) where_.g0 = g_prev, where_.g1 = g_next;
         reflect.deposit(*this, m, beam, K * (g_next - g_prev), x_prev, x_next);
         x_prev = x_next;
         g_prev = g_next;
@@ -349,6 +406,7 @@ class FootprintSplatter {
     const double rho = std::sqrt(u * u + v * v);
     if (!(rho > 0.0)) return;
     const double q = P.p / rho, K = kappa * rho;
+    if (echoes_) where_.on_plane = true, where_.psi0 = std::atan2(v, u), where_.q = q, where_.axis = axis;
     // (cos psi, sin psi) of a direction, renormalised so that the range of an
     // end, q / cos psi, and its |sin psi| agree exactly through G: near normal
     // incidence G is too steep to absorb the float rounding of directions.
@@ -368,10 +426,11 @@ class FootprintSplatter {
       if ((a0.s >= 0.0) == (a1.s >= 0.0)) {
         const bool first_nearer = std::abs(a0.s) < std::abs(a1.s);
         splat_side(K, q, std::min(std::abs(a0.s), std::abs(a1.s)), std::max(std::abs(a0.s), std::abs(a1.s)),
-                   first_nearer ? r0 : r1, first_nearer ? r1 : r0, beam, reflect_of_side(a0.s >= 0.0 ? 1.0 : -1.0));
+                   first_nearer ? r0 : r1, first_nearer ? r1 : r0, beam,
+                   reflect_of_side(from_side(a0.s >= 0.0 ? 1.0 : -1.0)));
       } else {
-        splat_side(K, q, 0.0, std::abs(a0.s), q, r0, beam, reflect_of_side(a0.s >= 0.0 ? 1.0 : -1.0));
-        splat_side(K, q, 0.0, std::abs(a1.s), q, r1, beam, reflect_of_side(a1.s >= 0.0 ? 1.0 : -1.0));
+        splat_side(K, q, 0.0, std::abs(a0.s), q, r0, beam, reflect_of_side(from_side(a0.s >= 0.0 ? 1.0 : -1.0)));
+        splat_side(K, q, 0.0, std::abs(a1.s), q, r1, beam, reflect_of_side(from_side(a1.s >= 0.0 ? 1.0 : -1.0)));
       }
     };
     if (!texture0) return splat([](double) { return Constant{}; });
@@ -476,6 +535,7 @@ class FootprintSplatter {
       case Join::Empty:
         return;
       case Join::Plane: {
+        from_mesh(a.surface);
         const double ca = a.dir.dot(iv.A.m), cb = b.dir.dot(iv.A.m);
         if (textured_between(a, b))
           splat_on_plane(iv.A, a.dir, b.dir, 0.5 * (a.density * a.shade / ca + b.density * b.shade / cb), axis,
@@ -489,8 +549,10 @@ class FootprintSplatter {
         // Each ray keeps its part on its own tangent plane (at its range
         // when it has none).
         const double split_phi = std::atan2(iv.split.z, iv.split.x * axis.x + iv.split.y * axis.y);
+        from_mesh(a.surface);
         if (iv.A.usable) splat_on_plane(iv.A, a.dir, iv.split, kappa(a, iv.A.c), axis, beam);
         else deposit(a, a.phi - split_phi, beam);
+        from_mesh(b.surface);
         if (iv.B.usable) splat_on_plane(iv.B, iv.split, b.dir, kappa(b, iv.B.c), axis, beam);
         else deposit(b, split_phi - b.phi, beam);
         return;
@@ -521,6 +583,8 @@ class FootprintSplatter {
   const RayLayers& layers_;
   std::vector<double>* sums_;  // M x Nb, row-major like the image; null when only classifying
   const ReflectivityMaps* maps_;  // null: every interval takes its rays' reflectivity
+  EchoRecorder* echoes_;          // null: no echo is recorded
+  SpanEcho where_;                // what add() deposits comes from (kept only with echoes_)
   const int beams_, M_;
   const double rmin_, rmax_, bin_width_, bins_per_metre_;
   const double paper_density_;
@@ -536,7 +600,7 @@ const std::vector<Imath::V2d>& column_axes(const RayPattern& pattern) {
 }
 
 void form(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d, IntensityImage& out,
-          const EdgeRefinement* refinement, const ReflectivityMaps* maps) {
+          const EdgeRefinement* refinement, const ReflectivityMaps* maps, EchoRecorder* echoes) {
   check_layout(pattern, layers);
   out.rows = d.range_bins;
   out.cols = pattern.beams;
@@ -544,12 +608,13 @@ void form(const RayPattern& pattern, const RayLayers& layers, const SonarDescrip
   // per-thread scratch reused from frame to frame.
   thread_local std::vector<double> sums;
   sums.assign(static_cast<std::size_t>(out.rows) * out.cols, 0.0);
+  if (echoes) echoes->begin(out.rows, out.cols);
 
   if (d.elevation_scheme == ElevationScheme::Footprint) {
     if (refinement) check_layout(refinement->rays, refinement->layers);  // cast with the same request
-    FootprintSplatter(pattern, layers, d, &sums, maps).run(column_axes(pattern), refinement);
+    FootprintSplatter(pattern, layers, d, &sums, maps, echoes).run(column_axes(pattern), refinement);
   } else {
-    deposit_points(pattern, layers, d, sums);
+    deposit_points(pattern, layers, d, sums, echoes);
   }
 
   out.values.resize(sums.size());
@@ -560,13 +625,14 @@ void form(const RayPattern& pattern, const RayLayers& layers, const SonarDescrip
 }  // namespace
 
 void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                IntensityImage& out, const ReflectivityMaps* maps) {
-  form(pattern, layers, d, out, nullptr, maps);
+                IntensityImage& out, const ReflectivityMaps* maps, EchoRecorder* echoes) {
+  form(pattern, layers, d, out, nullptr, maps, echoes);
 }
 
 void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                const EdgeRefinement& refinement, IntensityImage& out, const ReflectivityMaps* maps) {
-  form(pattern, layers, d, out, &refinement, maps);
+                const EdgeRefinement& refinement, IntensityImage& out, const ReflectivityMaps* maps,
+                EchoRecorder* echoes) {
+  form(pattern, layers, d, out, &refinement, maps, echoes);
 }
 
 void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,

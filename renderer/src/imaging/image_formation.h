@@ -5,6 +5,7 @@
 
 #include "acquisition/ray_layers.h"
 #include "acquisition/ray_pattern.h"
+#include "imaging/echo_record.h"
 #include "scene/texture_filter.h"
 #include "sonar/sonar_description.h"
 
@@ -71,9 +72,11 @@ LayerRequest layers_needed(const SonarDescription& d, bool textured_scene = fals
 // the footprint scheme takes a textured plane's reflectivity per range bin,
 // as the texture's mean over the bin's footprint (the part of the interval
 // between two rays that falls in the bin, by the column's azimuth width),
-// instead of from the two rays.
+// instead of from the two rays. With `echoes`, every contribution to a
+// pixel is also recorded there (begin() is called first); `layers` must
+// then carry surface_id for the contributions to name their meshes.
 void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                IntensityImage& out, const ReflectivityMaps* maps = nullptr);
+                IntensityImage& out, const ReflectivityMaps* maps = nullptr, EchoRecorder* echoes = nullptr);
 
 // Edge refinement for the footprint scheme. Footprint splatting is exact on
 // planes and across creases; at a depth jump (an occluding edge, a shadow,
@@ -94,6 +97,7 @@ struct EdgeRefinement {
 void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
                       int subdivisions, EdgeRefinement& out);
 void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                const EdgeRefinement& refinement, IntensityImage& out, const ReflectivityMaps* maps = nullptr);
+                const EdgeRefinement& refinement, IntensityImage& out, const ReflectivityMaps* maps = nullptr,
+                EchoRecorder* echoes = nullptr);
 
 }  // namespace sonar

@@ -1,7 +1,8 @@
-// A frame's float layers as one multi-part OpenEXR file: part "rays" holds
-// the per-ray layers (Nr x Nb*azimuth_samples), part "image" the polar image
-// before and after noise (M x Nb). Only the layers the run produced are
-// written.
+// A frame's layers as one multi-part OpenEXR file: part "rays" holds the
+// per-ray layers (Nr x Nb*azimuth_samples), part "image" the polar image
+// before and after noise and, when asked for, the per-pixel ground truth
+// (M x Nb). The channels are the table's (output/frame_products.h); only
+// those the run produced are written.
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfCompression.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -19,6 +20,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "output/frame_products.h"
 #include "output/image_writer.h"
 
 namespace sonar {
@@ -61,34 +63,43 @@ class Part {
   Imf::FrameBuffer frame_buffer_;
 };
 
-template <typename V>
-void require_size(const V& layer, std::size_t n, const char* name, const std::filesystem::path& path) {
-  if (!layer.empty() && layer.size() != n)
-    throw OutputError(path.string() + ": layer " + name + " has " + std::to_string(layer.size()) +
-                      " values, expected " + std::to_string(n));
-}
-
-void add_ray_layers(const RayLayers& rays, const std::vector<float>& hit_as_float, Part& part) {
-  part.add("range", Imf::FLOAT, rays.range.data());
-  part.add("hit", Imf::FLOAT, hit_as_float.data());
-  if (!rays.reflectivity.empty()) part.add("reflectivity", Imf::FLOAT, rays.reflectivity.data());
-  if (!rays.incidence.empty()) part.add("incidence", Imf::FLOAT, rays.incidence.data());
-  if (!rays.normal.empty()) {
-    // Imath::V3f is three packed floats: each component is a strided slice.
-    part.add("normal.X", Imf::FLOAT, &rays.normal[0].x, 3);
-    part.add("normal.Y", Imf::FLOAT, &rays.normal[0].y, 3);
-    part.add("normal.Z", Imf::FLOAT, &rays.normal[0].z, 3);
+// The part's products of the frame (from the table of frame products): every
+// one the frame carries, checked against the part's size. Byte flags become
+// floats in `converted` (kept alive until the file is written).
+void add_products(ProductPart which, const FrameLayers& frame, std::size_t n, Part& part,
+                  std::vector<std::vector<float>>& converted, const std::filesystem::path& path) {
+  std::string channels;
+  for (const FrameProduct& p : frame_products()) {
+    if (p.part != which) continue;
+    const ProductData data = p.data(frame);
+    if (!data.first) continue;
+    if (data.count != n)
+      throw OutputError(path.string() + ": layer " + p.name + " has " + std::to_string(data.count) +
+                        " values, expected " + std::to_string(n));
+    const std::vector<std::string> names = channel_names(p);
+    const char* first = static_cast<const char*>(data.first);
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      const char* component = first + k * sizeof(float);
+      switch (p.type) {
+        case ProductType::Float:
+          part.add(names[k].c_str(), Imf::FLOAT, component, data.stride);
+          break;
+        case ProductType::Uint:
+          part.add(names[k].c_str(), Imf::UINT, component, data.stride);
+          break;
+        case ProductType::ByteFlag: {
+          const auto* bytes = reinterpret_cast<const std::uint8_t*>(component);
+          converted.emplace_back(n);
+          for (std::size_t i = 0; i < n; ++i) converted.back()[i] = bytes[i * data.stride];
+          part.add(names[k].c_str(), Imf::FLOAT, reinterpret_cast<const char*>(converted.back().data()), sizeof(float));
+          break;
+        }
+      }
+    }
+    channels += (channels.empty() ? "" : "; ") + std::string(p.name) + (*p.unit ? std::string(" (") + p.unit + ")" : "") +
+                ": " + p.description;
   }
-  // Ids stay integers: a float would lose them past 2^24.
-  if (!rays.surface_id.empty()) part.add("surface_id", Imf::UINT, rays.surface_id.data());
-  part.describe("sonar:range_units", "m");
-  part.describe("sonar:layout",
-                "row 0 = top elevation ray (phi = +E/2), column 0 = port-most azimuth sample");
-  part.describe("sonar:channels",
-                "range: sonar to hit, 0 if no hit; hit: 1 where the ray hit; reflectivity: C in [0,1]; "
-                "incidence: |cos| between ray and shading normal; normal: unit geometric normal in "
-                "the sonar body frame (x forward, y port, z up); surface_id: the object hit, 1 + its glTF "
-                "node index (manifest.json: surface_ids), 0 if none");
+  part.describe("sonar:channels", channels);
 }
 
 class ExrWriter final : public LayerWriter {
@@ -98,19 +109,18 @@ class ExrWriter final : public LayerWriter {
   void write(const std::filesystem::path& path, const FrameLayers& layers) const override {
     std::vector<Part> parts;
     parts.reserve(2);
-    std::vector<float> hit_as_float;
+    std::vector<std::vector<float>> converted;  // byte flags as floats
+    converted.reserve(frame_products().size());
 
     if (const RayLayers* rays = layers.rays) {
       const std::size_t n = rays->size();
       if (rays->rows < 1 || rays->cols < 1 || rays->range.size() != n || rays->hit.size() != n)
         throw OutputError(path.string() + ": ray layers are empty or do not match their size");
-      require_size(rays->reflectivity, n, "reflectivity", path);
-      require_size(rays->incidence, n, "incidence", path);
-      require_size(rays->normal, n, "normal", path);
-      require_size(rays->surface_id, n, "surface_id", path);
-      hit_as_float.assign(rays->hit.begin(), rays->hit.end());
       parts.emplace_back("rays", rays->cols, rays->rows);
-      add_ray_layers(*rays, hit_as_float, parts.back());
+      add_products(ProductPart::Rays, layers, n, parts.back(), converted, path);
+      parts.back().describe("sonar:range_units", "m");
+      parts.back().describe("sonar:layout",
+                            "row 0 = top elevation ray (phi = +E/2), column 0 = port-most azimuth sample");
     }
 
     if (layers.intensity || layers.final_image) {
@@ -123,14 +133,11 @@ class ExrWriter final : public LayerWriter {
                                   layers.final_image->cols != cols ||
                                   layers.final_image->values.size() != n)))
         throw OutputError(path.string() + ": image layers are empty or differ in size");
+      if (layers.truth && (layers.truth->rows != rows || layers.truth->cols != cols))
+        throw OutputError(path.string() + ": the ground truth differs in size from the image");
       parts.emplace_back("image", cols, rows);
-      Part& image = parts.back();
-      if (layers.intensity) image.add("intensity", Imf::FLOAT, layers.intensity->values.data());
-      if (layers.final_image) image.add("final", Imf::FLOAT, layers.final_image->values.data());
-      image.describe("sonar:layout", "row 0 = farthest range bin, column 0 = port-most beam");
-      image.describe("sonar:channels",
-                     "intensity: summed echo before noise, unclamped; final: after noise, clamped "
-                     "to [0, max_intensity]");
+      add_products(ProductPart::Image, layers, n, parts.back(), converted, path);
+      parts.back().describe("sonar:layout", "row 0 = farthest range bin, column 0 = port-most beam");
     }
 
     if (parts.empty()) throw OutputError(path.string() + ": no layers to write");

@@ -35,6 +35,7 @@ struct FrameLayers {
   const RayLayers* rays = nullptr;              // part "rays": Nr x (Nb*azimuth_samples)
   const IntensityImage* intensity = nullptr;    // part "image": channel "intensity" (before noise)
   const FinalImage* final_image = nullptr;      // part "image": channel "final" (after noise)
+  const PixelTruth* truth = nullptr;            // part "image": the per-pixel ground truth (output/frame_products.h)
 };
 
 // Multi-layer (multi-part where sizes differ) float EXR writer.

@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "output/frame_products.h"
+
 namespace sonar {
 
 FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs) {
@@ -10,7 +12,7 @@ FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs)
   FrameFileNames names;
   names.polar = std::string("frame_") + number + ".png";
   if (outputs.fan) names.fan = std::string("fan_") + number + ".png";
-  if (outputs.layers) names.layers = std::string("layers_") + number + ".exr";
+  if (outputs.layers || outputs.ground_truth) names.layers = std::string("layers_") + number + ".exr";
   return names;
 }
 
@@ -18,12 +20,16 @@ namespace {
 
 LayerRequest request_for(const SonarDescription& d, const FrameOutputs& outputs, const RayCaster& caster) {
   LayerRequest r = layers_needed(d, caster.has_reflectivity_textures());
-  if (outputs.layers) {
-    // The layer file always carries the paper's three matrices.
-    r.reflectivity = true;
-    r.incidence = true;
-  }
+  // The layer file always carries the paper's three matrices; the ground
+  // truth names the objects of the echo.
+  if (outputs.layers) r = with_layer_file_products(r);
+  if (outputs.ground_truth) r.surface_id = true;
   return r;
+}
+
+FrameOutputs with_implied(FrameOutputs o) {
+  o.layers = o.layers || o.ground_truth;
+  return o;
 }
 
 }  // namespace
@@ -31,16 +37,16 @@ LayerRequest request_for(const SonarDescription& d, const FrameOutputs& outputs,
 FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, const FrameOutputs& outputs,
                              const std::vector<const Pose*>* poses, EmbreeIsa isa)
     : sonar_(sonar),
-      outputs_(outputs),
+      outputs_(with_implied(outputs)),
       pattern_(make_ray_pattern(sonar)),
       cast_meshes_(poses && pattern_.range_limit_m > 0.0f
                        ? meshes_within_reach(scene, *poses, pattern_.range_limit_m)
                        : std::vector<char>{}),
       caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_, isa, sonar.texture_filter),
-      request_(request_for(sonar, outputs, caster_)),
+      request_(request_for(sonar, outputs_, caster_)),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
-      layer_writer_(outputs.layers ? make_exr_writer() : nullptr),
+      layer_writer_(outputs_.layers ? make_exr_writer() : nullptr),
       speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
   if (outputs_.layers)
@@ -50,16 +56,18 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
 }
 
 void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
+  EchoRecorder* echoes = outputs_.ground_truth ? &b.echoes : nullptr;
   caster_.cast(pose, pattern_, request_, b.rays);
   if (refine_edges_) {
     // Footprint splatting is exact on planes; only the elevation intervals
     // across depth jumps are cast again, finer.
     find_depth_jumps(pattern_, b.rays, sonar_, sonar_.edge_subdivisions, b.refinement);
     caster_.cast(pose, b.refinement.rays, request_, b.refinement.layers);
-    form_image(pattern_, b.rays, sonar_, b.refinement, b.intensity, maps());
+    form_image(pattern_, b.rays, sonar_, b.refinement, b.intensity, maps(), echoes);
   } else {
-    form_image(pattern_, b.rays, sonar_, b.intensity, maps());
+    form_image(pattern_, b.rays, sonar_, b.intensity, maps(), echoes);
   }
+  if (echoes) b.echoes.finish(pattern_, b.rays, sonar_, pose, object_ids_, b.truth);
   if (speckle_)
     speckle_->apply(b.intensity, pattern_, b.rays, pose, b.final_image, b.speckle);
   else
@@ -83,6 +91,7 @@ void FrameRenderer::write(const Pose& pose, const FrameBuffers& b, const std::fi
     layers.rays = &b.rays;
     layers.intensity = &b.intensity;
     layers.final_image = &b.final_image;
+    if (outputs_.ground_truth) layers.truth = &b.truth;
     layer_writer_->write(dir / names.layers, layers);
   }
 }

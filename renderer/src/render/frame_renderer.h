@@ -21,6 +21,8 @@ namespace sonar {
 // What a run writes besides the 8-bit polar image.
 struct FrameOutputs {
   bool layers = false;  // multi-layer EXR of the ray layers and the float images
+  // The per-pixel ground truth (PixelTruth) in the EXR's image part; implies layers.
+  bool ground_truth = false;
   bool fan = false;     // Cartesian fan PNG
   int fan_height = 0;   // pixels; 0 = as many as range bins
   PngCompression png_compression = PngCompression::Huffman;  // polar and fan PNGs
@@ -33,6 +35,8 @@ struct FrameBuffers {
   IntensityImage intensity;
   FinalImage final_image;
   SpeckleBuffers speckle;  // noise.model = speckle only
+  EchoRecorder echoes;     // outputs.ground_truth only (else left empty)
+  PixelTruth truth;        // outputs.ground_truth only
   GrayImage polar;  // the 8-bit image handed to the writer
 };
 
@@ -71,7 +75,7 @@ class FrameRenderer {
   FrameOutputs outputs_;
   RayPattern pattern_;
   std::vector<char> cast_meshes_;  // empty: every mesh
-  std::vector<std::uint32_t> object_ids_;  // per scene mesh: the surface_id the layer file gives its hits
+  std::vector<std::uint32_t> object_ids_;  // per scene mesh: the id the layer file gives its object (surface_id_of)
   RayCaster caster_;
   LayerRequest request_;  // after caster_: it depends on the cast scene's textures
   bool refine_edges_;

@@ -18,6 +18,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "output/frame_products.h"
 #include "render/run_checks.h"
 #include "trajectory/pose_csv.h"
 
@@ -170,18 +171,25 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   if (settings.frames) manifest["frame_range"] = range_text(settings.frames);
   manifest["outputs"] = {{"polar_png", true},
                          {"fan_png", settings.outputs.fan},
-                         {"layers_exr", settings.outputs.layers},
+                         {"layers_exr", renderer.outputs().layers},
+                         {"ground_truth_exr", settings.outputs.ground_truth},
                          {"png_compression", settings.outputs.png_compression == PngCompression::None ? "none" : "huffman"}};
-  if (settings.outputs.layers) {
+  if (renderer.outputs().layers) {
     const LayerRequest& req = renderer.layer_request();
-    nlohmann::json channels = {"range", "hit"};
-    if (req.reflectivity) channels.push_back("reflectivity");
-    if (req.incidence) channels.push_back("incidence");
-    if (req.normal) channels.insert(channels.end(), {"normal.X", "normal.Y", "normal.Z"});
-    if (req.surface_id) channels.push_back("surface_id");
+    nlohmann::json rays = nlohmann::json::array(), image = nlohmann::json::array(), truth = nlohmann::json::array();
+    for (const FrameProduct& p : frame_products()) {
+      const bool written = p.part == ProductPart::Rays ? !p.request || req.*p.request
+                                                       : !p.ground_truth || settings.outputs.ground_truth;
+      if (!written) continue;
+      for (const std::string& c : channel_names(p)) {
+        (p.part == ProductPart::Rays ? rays : image).push_back(c);
+        if (p.ground_truth) truth.push_back(c);
+      }
+    }
     manifest["layers"] = {
-        {"rays", {{"size", {renderer.pattern().rows, renderer.pattern().columns()}}, {"channels", channels}}},
-        {"image", {{"size", {sonar.range_bins, sonar.beams}}, {"channels", {"intensity", "final"}}}}};
+        {"rays", {{"size", {renderer.pattern().rows, renderer.pattern().columns()}}, {"channels", rays}}},
+        {"image", {{"size", {sonar.range_bins, sonar.beams}}, {"channels", image}}}};
+    if (settings.outputs.ground_truth) manifest["layers"]["image"]["ground_truth"] = truth;
     if (req.surface_id) manifest["surface_ids"] = surface_ids(scene);
   }
   nlohmann::json frames = nlohmann::json::array();

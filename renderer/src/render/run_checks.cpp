@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "imaging/fan_image.h"
+#include "output/frame_products.h"
 
 namespace sonar {
 namespace {
@@ -98,16 +99,21 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
 
   // Per thread: the ray layers; the image sums (double), intensity, final
   // values and pixels, the polar copy and its PNG; the fan and its PNG; the
-  // EXR's float copy of the layers and images and its encoded file.
+  // EXR's float copy of the layers and images and its encoded file; the
+  // ground truth's recorder (48 bytes of moments, a list head and about one
+  // 16-byte object slot a pixel) and its 41 bytes a pixel, plus the shadow as
+  // floats for the EXR.
+  const bool layers = outputs.layers || outputs.ground_truth;
   const LayerRequest exr_request = [&] {
-    LayerRequest r = request;
-    r.reflectivity = r.incidence = true;
+    LayerRequest r = with_layer_file_products(request);
+    r.surface_id = r.surface_id || outputs.ground_truth;
     return r;
   }();
-  const std::uint64_t ray_term = rays * bytes_per_ray(outputs.layers ? exr_request : request);
+  const std::uint64_t ray_term = rays * bytes_per_ray(layers ? exr_request : request);
   const std::uint64_t image_term = pixels * (8 + 4 + 4 + 1 + 1 + 1);
   const std::uint64_t fan_term = fan_pixels * 2;
-  const std::uint64_t exr_term = outputs.layers ? rays * (sizeof(float) + bytes_per_ray(exr_request)) + pixels * 8 : 0;
+  const std::uint64_t exr_term = (layers ? rays * (sizeof(float) + bytes_per_ray(exr_request)) + pixels * 8 : 0) +
+                                 (outputs.ground_truth ? pixels * (48 + 4 + 16 + 41 + 4) : 0);
   // Shared: the pattern (direction, elevation, weight, elevation interval a
   // ray), the fan's taps (24 bytes a pixel), the caster's float vertices,
   // indices and BVH (~112 bytes a triangle).

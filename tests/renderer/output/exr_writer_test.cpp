@@ -248,6 +248,54 @@ TEST_F(ExrWriter, FailedWriteThrowsAndLeavesNothing) {
   EXPECT_TRUE(entries(dir_).empty());
 }
 
+PixelTruth test_truth(int rows, int cols) {
+  PixelTruth t;
+  t.rows = rows;
+  t.cols = cols;
+  for (int i = 0; i < rows * cols; ++i) {
+    const float f = static_cast<float>(i);
+    t.elevation.push_back(-0.1f + f / 512.0f);
+    t.elevation_spread.push_back(f / 4096.0f);
+    t.point_world.emplace_back(100.0f + f, -f, 0.5f * f);
+    t.point_sonar.emplace_back(f, 2.0f * f, -f);
+    t.object.push_back(0xFFFFFF00u + static_cast<std::uint32_t>(i));
+    t.object_share.push_back(1.0f - f / 64.0f);
+    t.shadow.push_back(static_cast<std::uint8_t>(i % 2));
+  }
+  return t;
+}
+
+TEST_F(ExrWriter, GroundTruthRoundTripsInTheImagePart) {
+  const IntensityImage intensity = test_intensity(4, 3);
+  const FinalImage final_image = test_final(4, 3);
+  const PixelTruth truth = test_truth(4, 3);
+  FrameLayers frame{nullptr, &intensity, &final_image};
+  frame.truth = &truth;
+  const fs::path path = dir_ / "truth.exr";
+  make_exr_writer()->write(path, frame);
+  const PartContents im = read_exr(path).at("image");
+  EXPECT_EQ(im.channels, (Channels{"intensity", "final", "elevation", "elevation_spread", "point_world.X",
+                                   "point_world.Y", "point_world.Z", "point_sonar.X", "point_sonar.Y",
+                                   "point_sonar.Z", "object_id", "object_share", "shadow"}));
+  EXPECT_EQ(im.floats.at("elevation"), truth.elevation);
+  EXPECT_EQ(im.floats.at("elevation_spread"), truth.elevation_spread);
+  EXPECT_EQ(im.floats.at("object_share"), truth.object_share);
+  EXPECT_EQ(im.types.at("object_id"), Imf::UINT);
+  EXPECT_EQ(im.uints.at("object_id"), truth.object);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    ASSERT_EQ(im.floats.at("point_world.X")[i], truth.point_world[i].x);
+    ASSERT_EQ(im.floats.at("point_world.Y")[i], truth.point_world[i].y);
+    ASSERT_EQ(im.floats.at("point_world.Z")[i], truth.point_world[i].z);
+    ASSERT_EQ(im.floats.at("point_sonar.Z")[i], truth.point_sonar[i].z);
+    ASSERT_EQ(im.floats.at("shadow")[i], static_cast<float>(truth.shadow[i]));
+  }
+  EXPECT_NE(im.strings.at("sonar:channels").find("elevation (rad)"), std::string::npos);
+
+  PixelTruth other = test_truth(3, 3);
+  frame.truth = &other;
+  expect_output_error_naming(dir_ / "bad.exr", [&] { make_exr_writer()->write(dir_ / "bad.exr", frame); });
+}
+
 TEST_F(ExrWriter, InconsistentOrEmptyLayersThrow) {
   const fs::path path = dir_ / "layers.exr";
   expect_output_error_naming(path, [&] { make_exr_writer()->write(path, FrameLayers{}); });

@@ -11,6 +11,7 @@
 
 #include "sonar/sonar_description.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iterator>
@@ -81,7 +82,30 @@ TEST_F(Cli, RendersTheBundledExample) {
   ASSERT_TRUE(exr->seek_subimage(1, 0));
   EXPECT_EQ(exr->spec().height, 512);
   EXPECT_NE(exr->spec().channelindex("intensity"), -1);
+  EXPECT_EQ(exr->spec().channelindex("elevation"), -1);  // no ground truth unless asked for
   exr->close();
+}
+
+TEST_F(Cli, GroundTruthGoesIntoTheImagePart) {
+  // --ground-truth implies --exr; the manifest lists its channels.
+  const CliRun r = run(example_args("--frames 140:141 --ground-truth"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  auto exr = OIIO::ImageInput::open((dir_ / "out" / "layers_000140.exr").string());
+  ASSERT_TRUE(exr);
+  ASSERT_TRUE(exr->seek_subimage(1, 0));
+  const OIIO::ImageSpec spec = exr->spec();
+  for (const char* c : {"intensity", "final", "elevation", "elevation_spread", "point_world.X", "point_sonar.Z",
+                        "object_id", "object_share", "shadow"})
+    EXPECT_NE(spec.channelindex(c), -1) << c;
+  std::vector<std::uint32_t> ids(static_cast<std::size_t>(spec.width) * spec.height);
+  const int id = spec.channelindex("object_id");
+  ASSERT_TRUE(exr->read_image(1, 0, id, id + 1, OIIO::TypeDesc::UINT32, ids.data()));
+  EXPECT_GT(std::count_if(ids.begin(), ids.end(), [](std::uint32_t v) { return v != 0; }), 1000);
+  exr->close();
+  std::ifstream manifest(dir_ / "out" / "manifest_frames_140-141.json");
+  const std::string text((std::istreambuf_iterator<char>(manifest)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"ground_truth\": [\n        \"elevation\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"surface_ids\""), std::string::npos);
 }
 
 TEST_F(Cli, StoredPngsHoldTheSamePixels) {

@@ -152,6 +152,7 @@ TEST_P(RenderJobBytes, SameWithOneOrTwoThreadsAndSplitRanges) {
   if (d.elevation_scheme == ElevationScheme::Footprint) d.edge_subdivisions = 16;
   RenderSettings s;
   s.outputs.layers = true;
+  s.outputs.ground_truth = true;  // its moments are summed in a fixed order too
   s.outputs.fan = true;
 
   const std::string tag = std::to_string(static_cast<int>(GetParam()));

@@ -1,0 +1,101 @@
+#pragma once
+// Where image formation puts each contribution to a pixel. Both elevation
+// schemes deposit every part of a pixel's echo through one EchoRecorder call
+// with the contribution's weight and where it came from; the recorder keeps
+// what a run asked for per pixel (today the per-pixel ground truth) and
+// nothing when a run asks for nothing (image formation then holds no
+// recorder at all).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Imath/ImathQuat.h>
+#include <Imath/ImathVec.h>
+
+#include "acquisition/ray_layers.h"
+#include "acquisition/ray_pattern.h"
+#include "sonar/sonar_description.h"
+#include "trajectory/pose.h"
+
+namespace sonar {
+
+// One contribution to one pixel: its weight (the amount added to the
+// pixel's sum, before gain), the elevation it comes from and that
+// elevation's variance within the contribution (0 for one ray), the point it
+// comes from in the sonar (body) frame, and the scene mesh it comes from
+// (index in Scene::meshes).
+struct Echo {
+  double weight = 0.0;
+  double elevation = 0.0, elevation_variance = 0.0;  // rad, rad^2
+  Imath::V3d point{0.0, 0.0, 0.0};                   // body frame, metres
+  std::uint32_t mesh = 0;
+};
+
+// The ground truth of a polar image, pixel by pixel (M x Nb, row-major like
+// IntensityImage: row 0 the farthest bin, column 0 the port-most beam).
+// Pixels without echo hold 0 everywhere (and their shadow flag).
+struct PixelTruth {
+  int rows = 0, cols = 0;
+  std::vector<float> elevation;         // echo-weighted mean elevation, rad
+  std::vector<float> elevation_spread;  // echo-weighted standard deviation of the elevation, rad
+  std::vector<Imath::V3f> point_world;  // echo-weighted mean point, world frame, metres
+  std::vector<Imath::V3f> point_sonar;  // the same in the sonar (body) frame: x forward, y port, z up
+  std::vector<std::uint32_t> object;    // the object contributing most: 1 + its glTF node index (0: none)
+  std::vector<float> object_share;      // that object's part of the pixel's echo, in (0, 1]
+  std::vector<std::uint8_t> shadow;     // 1: no echo, and behind the first hit of some ray of the beam
+  std::size_t size() const { return static_cast<std::size_t>(rows) * cols; }
+};
+
+class EchoRecorder {
+ public:
+  // Clears every pixel of a rows x cols image.
+  void begin(int rows, int cols);
+  void add(std::size_t pixel, const Echo& e) {
+    if (!(e.weight > 0.0)) return;
+    Moments& m = moments_[pixel];
+    m.weight += e.weight;
+    m.elevation += e.weight * e.elevation;
+    m.elevation_square += e.weight * (e.elevation * e.elevation + e.elevation_variance);
+    m.point += e.point * e.weight;
+    add_to_object(pixel, e.mesh, e.weight);
+  }
+
+  // The recorded frame's ground truth: `object_ids` maps each scene mesh to
+  // the id of its object (surface_id_of); `pattern` and `layers` (the rays
+  // the frame cast) give the shadow.
+  void finish(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d, const Pose& pose,
+              const std::vector<std::uint32_t>& object_ids, PixelTruth& out) const;
+
+ private:
+  struct Moments {
+    double weight = 0.0, elevation = 0.0, elevation_square = 0.0;
+    Imath::V3d point{0.0, 0.0, 0.0};
+  };
+  // Per pixel, the weight of each mesh in it: a list through `slots_`,
+  // headed in `head_` (-1: empty). A pixel holds few meshes.
+  struct Slot {
+    std::uint32_t mesh;
+    std::int32_t next;
+    double weight;
+  };
+  void add_to_object(std::size_t pixel, std::uint32_t mesh, double weight) {
+    std::int32_t* link = &head_[pixel];
+    while (*link >= 0) {
+      Slot& s = slots_[static_cast<std::size_t>(*link)];
+      if (s.mesh == mesh) {
+        s.weight += weight;
+        return;
+      }
+      link = &s.next;
+    }
+    *link = static_cast<std::int32_t>(slots_.size());
+    slots_.push_back({mesh, -1, weight});
+  }
+
+  int rows_ = 0, cols_ = 0;
+  std::vector<Moments> moments_;
+  std::vector<std::int32_t> head_;
+  std::vector<Slot> slots_;
+};
+
+}  // namespace sonar

@@ -1,0 +1,60 @@
+#pragma once
+// Every product a frame's layer file can carry, declared once: its channel
+// name, the EXR part it goes in, its type and size, unit and description.
+// The caster's request for the layer file, the EXR writer, the manifest and
+// the README's table of channels all come from this table.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "acquisition/ray_layers.h"
+#include "output/image_writer.h"
+
+namespace sonar {
+
+enum class ProductPart { Rays, Image };  // EXR parts "rays" (Nr x Nb*azimuth_samples) and "image" (M x Nb)
+enum class ProductType {
+  Float,      // 32-bit float
+  Uint,       // 32-bit unsigned (ids: a float would lose them past 2^24)
+  ByteFlag,   // 0/1 held as bytes, written as a float channel
+};
+
+// Where a product's values are in a frame's memory: `first` points at the
+// first pixel's first component, `stride` bytes separate two pixels (the
+// components of a vector are consecutive floats); null when absent.
+struct ProductData {
+  const void* first = nullptr;
+  std::size_t count = 0;   // pixels
+  std::size_t stride = 0;  // bytes
+};
+
+struct FrameProduct {
+  const char* name;
+  ProductPart part;
+  ProductType type;
+  int components;     // 1, or 3 for vectors (channels name.X, name.Y, name.Z)
+  const char* unit;   // "" when unitless
+  const char* description;
+  // Ray products: the caster's request flag (null: always cast).
+  bool LayerRequest::*request;
+  // Ray products the layer file always carries (the caster is asked for them
+  // whenever layers are written).
+  bool always_in_file;
+  // Image products: written only when the run asks for the per-pixel ground truth.
+  bool ground_truth;
+  ProductData (*data)(const FrameLayers& frame);
+};
+
+const std::vector<FrameProduct>& frame_products();
+
+// The EXR channel names of a product (one, or name.X/.Y/.Z).
+std::vector<std::string> channel_names(const FrameProduct& p);
+
+// The README's table of the layer file's channels, in Markdown.
+std::string frame_products_markdown();
+
+// The ray layers a run writing layer files asks the caster for, on top of
+// what image formation needs.
+LayerRequest with_layer_file_products(LayerRequest request);
+
+}  // namespace sonar

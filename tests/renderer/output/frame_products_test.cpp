@@ -1,0 +1,81 @@
+// The table of frame products: names unique, every layer of RayLayers and
+// PixelTruth in it, and the README's table of channels the one it gives.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "output/frame_products.h"
+
+namespace sonar {
+namespace {
+
+TEST(FrameProducts, NamesAreUniqueAndEveryChannelHasAUnitAndADescription) {
+  std::set<std::string> seen;
+  for (const FrameProduct& p : frame_products()) {
+    for (const std::string& c : channel_names(p)) EXPECT_TRUE(seen.insert(c).second) << c;
+    EXPECT_GT(std::string(p.description).size(), 10u) << p.name;
+    EXPECT_TRUE(p.components == 1 || p.components == 3) << p.name;
+    EXPECT_TRUE(p.part == ProductPart::Rays || !p.request) << p.name;
+  }
+}
+
+TEST(FrameProducts, EveryFilledLayerIsInTheTable) {
+  // A frame with every layer filled: each of its vectors is some product's data.
+  RayLayers rays;
+  rays.rows = rays.cols = 1;
+  rays.range = {1.0f};
+  rays.hit = {1};
+  rays.reflectivity = rays.incidence = {0.5f};
+  rays.normal = {Imath::V3f(1.0f)};
+  rays.surface_id = {3};
+  IntensityImage intensity{1, 1, {2.0f}};
+  FinalImage final_image{1, 1, {3.0f}, {3}};
+  PixelTruth truth;
+  truth.rows = truth.cols = 1;
+  truth.elevation = truth.elevation_spread = truth.object_share = {0.1f};
+  truth.point_world = truth.point_sonar = {Imath::V3f(1.0f)};
+  truth.object = {4};
+  truth.shadow = {1};
+  FrameLayers frame{&rays, &intensity, &final_image};
+  frame.truth = &truth;
+  std::set<const void*> found;
+  for (const FrameProduct& p : frame_products()) {
+    const ProductData d = p.data(frame);
+    ASSERT_TRUE(d.first) << p.name;
+    EXPECT_EQ(d.count, 1u) << p.name;
+    found.insert(d.first);
+  }
+  for (const void* layer : std::initializer_list<const void*>{
+           rays.range.data(), rays.hit.data(), rays.reflectivity.data(), rays.incidence.data(), rays.normal.data(),
+           rays.surface_id.data(), intensity.values.data(), final_image.values.data(), truth.elevation.data(),
+           truth.elevation_spread.data(), truth.point_world.data(), truth.point_sonar.data(), truth.object.data(),
+           truth.object_share.data(), truth.shadow.data()})
+    EXPECT_TRUE(found.count(layer));
+  // Without the ground truth, its products are absent.
+  frame.truth = nullptr;
+  for (const FrameProduct& p : frame_products())
+    if (p.ground_truth) EXPECT_FALSE(p.data(frame).first) << p.name;
+}
+
+TEST(FrameProducts, TheLayerFileAlwaysCarriesThePapersMatrices) {
+  LayerRequest none;
+  none.reflectivity = none.incidence = false;
+  const LayerRequest r = with_layer_file_products(none);
+  EXPECT_TRUE(r.reflectivity && r.incidence);
+  EXPECT_FALSE(r.normal || r.surface_id);
+}
+
+TEST(FrameProducts, TheReadmeTableIsTheTables) {
+  std::ifstream in(std::string(SONAR_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in);
+  std::stringstream s;
+  s << in.rdbuf();
+  EXPECT_NE(s.str().find(frame_products_markdown()), std::string::npos)
+      << "README.md's table of layer channels differs from renderer/src/output/frame_products.cpp; it should read:\n"
+      << frame_products_markdown();
+}
+
+}  // namespace
+}  // namespace sonar
