@@ -2,7 +2,7 @@
 
     import sonarsim
     ds = sonarsim.Dataset("out/run", layers=True)
-    sample = ds[0]                                   # frame, time_s, pose, polar, fan, layers
+    sample = ds[0]                                   # frame, time_s, pose, polar, fan, layers, truth
     r, theta = ds.geometry.pixel_to_polar(100, 48)   # range (m) and azimuth (rad) of a pixel
     world = ds.geometry.pixel_to_world(100, 48, 0.05, sample.pose)   # at elevation 0.05 rad
 

@@ -2,15 +2,16 @@
 
     frame_NNNNNN.png    polar image, M x Nb uint8
     fan_NNNNNN.png      Cartesian fan (--fan)
-    layers_NNNNNN.exr   parts "rays" (Nr x Nb*S) and "image" (M x Nb) (--exr)
+    layers_NNNNNN.exr   parts "rays" (Nr x Nb*S) and "image" (M x Nb) (--exr); the image part
+                        also holds the per-pixel ground truth with --ground-truth
     poses_gt.csv        every pose of the trajectory
     sonar.json          the resolved sonar description
     manifest.json       the run; manifest_frames_A-B.json for each run of a split one
 
 The frames are those the folder's manifests list (several runs may have
 written one folder). A Dataset is a sequence: dataset[i] is the i-th frame
-(by frame number) with its pose, its polar image and, if asked for, its fan
-and its layers.
+(by frame number) with its pose, its polar image and, if asked for, its fan,
+its layers and its per-pixel ground truth.
 """
 from dataclasses import dataclass
 import json
@@ -33,6 +34,7 @@ class Frame:
     polar: object         # (M, Nb) uint8
     fan: object = None    # (H, W) uint8, when asked for
     layers: object = None  # {part: {channel: array}}, when asked for
+    truth: object = None   # {channel: (M, Nb) or (M, Nb, 3) array} of the per-pixel ground truth, when asked for
 
 
 def _read_json(path):
@@ -49,11 +51,11 @@ class Dataset:
     """The frames of a sonar-render output folder. `fan` and `layers` say what dataset[i] loads besides
     the polar image and the pose."""
 
-    def __init__(self, folder, fan=False, layers=False):
+    def __init__(self, folder, fan=False, layers=False, ground_truth=False):
         self.folder = pathlib.Path(folder)
         if not self.folder.is_dir():
             raise DatasetError(self.folder, "", "not a folder")
-        self.load_fan, self.load_layers = fan, layers
+        self.load_fan, self.load_layers, self.load_truth = fan, layers, ground_truth
         self.sonar = read_sonar_json(self.folder / "sonar.json")
         self.geometry = SonarGeometry(self.sonar)
         self.manifests = {p.name: _read_json(p) for p in sorted(self.folder.iterdir()) if _MANIFEST.fullmatch(p.name)}
@@ -79,6 +81,8 @@ class Dataset:
             raise DatasetError(self.folder, "", "no fan images (render with --fan)")
         if layers and not self.has("layers"):
             raise DatasetError(self.folder, "", "no EXR layers (render with --exr)")
+        if ground_truth and not (self.has("layers") and self.truth_channels()):
+            raise DatasetError(self.folder, "", "no per-pixel ground truth (render with --ground-truth)")
 
     @property
     def manifest(self):
@@ -131,6 +135,34 @@ class Dataset:
                                                          f"{shape[0]} x {shape[1]}")
         return parts
 
+    def truth_channels(self):
+        """The per-pixel ground truth's channels every manifest of the folder lists (layers.image.ground_truth)."""
+        lists = []
+        for name, manifest in self.manifests.items():
+            channels = manifest.get("layers", {}).get("image", {}).get("ground_truth", [])
+            if not isinstance(channels, list) or not all(isinstance(c, str) for c in channels):
+                raise DatasetError(self.folder / name, "field layers.image.ground_truth", "a list of channel names is needed")
+            lists.append(channels)
+        return [c for c in lists[0] if all(c in other for other in lists)] if lists else []
+
+    def truth(self, frame, layers=None):
+        """{channel: array} of the frame's per-pixel ground truth (M x Nb; points (M, Nb, 3)): elevation and
+        elevation_spread (rad), point_world and point_sonar (m), object_id (uint32, see surface_ids()),
+        object_share, shadow (bool). `layers`: the frame's layers if already read."""
+        parts = layers if layers is not None else self.layers(frame)
+        image = parts["image"]
+        truth = {}
+        for channel in self.truth_channels():
+            if channel not in image:
+                raise DatasetError(self.path(frame, "layers"), f"part image, channel {channel}",
+                                   "missing (the manifest lists it)")
+            truth[channel] = image[channel]
+        for vector in {c[:-2] for c in truth if c.endswith(".X")}:
+            truth[vector] = image[vector]
+        if "shadow" in truth:
+            truth["shadow"] = truth["shadow"] > 0.5
+        return truth
+
     def pose(self, frame):
         return self.poses[frame]
 
@@ -144,9 +176,11 @@ class Dataset:
 
     def __getitem__(self, index):
         frame = self.frames[index]
+        layers = self.layers(frame) if self.load_layers or self.load_truth else None
         return Frame(frame, self._entries[frame].get("time_s", self.poses[frame].time_s), self.poses[frame],
                      self.polar(frame), self.fan(frame) if self.load_fan else None,
-                     self.layers(frame) if self.load_layers else None)
+                     layers if self.load_layers else None,
+                     self.truth(frame, layers) if self.load_truth else None)
 
     def torch(self, transform=None):
         """This dataset as a torch.utils.data.Dataset (needs PyTorch; see sonarsim.torch_adapter)."""

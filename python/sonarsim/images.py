@@ -21,8 +21,8 @@ def read_exr(path):
     """{part name: {channel: (height, width) array}} of every part and channel of a layer file.
 
     Channels are float32, those the file stores as unsigned integers (ids, exact past 2^24)
-    uint32; normal.X/Y/Z are also given together as
-    `normal`, (height, width, 3).
+    uint32; vectors stored as name.X/.Y/.Z (normal, point_world, point_sonar) are also given together
+    as `name`, (height, width, 3).
     """
     try:
         import OpenImageIO as oiio  # Debian: python3-openimageio
@@ -46,8 +46,9 @@ def read_exr(path):
                 if pixels is None:
                     raise DatasetError(path, f"part {name}, channel {channel}", f"cannot read: {image.geterror()}")
                 channels[channel] = np.asarray(pixels).reshape(spec.height, spec.width)
-            if all(f"normal.{a}" in channels for a in "XYZ"):
-                channels["normal"] = np.stack([channels[f"normal.{a}"] for a in "XYZ"], axis=-1)
+            for vector in sorted({c[:-2] for c in channels if c.endswith(".X")}):
+                if all(f"{vector}.{a}" in channels for a in "XYZ"):
+                    channels[vector] = np.stack([channels[f"{vector}.{a}"] for a in "XYZ"], axis=-1)
             parts[name] = channels
             index += 1
     finally:

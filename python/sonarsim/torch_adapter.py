@@ -2,7 +2,8 @@
 
 Each item is a dict of tensors: "frame" (int), "polar" (M x Nb uint8),
 "position" (3,) and "orientation" (4,: w, x, y, z) as float64, and, when the
-Dataset loads them, "fan" and "layers" ({part: {channel: tensor}}).
+Dataset loads them, "fan", "layers" ({part: {channel: tensor}}) and "truth"
+({channel: tensor}, the per-pixel ground truth).
 `transform`, if given, is applied to that dict.
 """
 import numpy as np
@@ -24,10 +25,15 @@ def item(sample, torch):
            "orientation": torch.from_numpy(np.asarray(sample.pose.orientation, np.float64))}
     if sample.fan is not None:
         out["fan"] = torch.from_numpy(np.ascontiguousarray(sample.fan))
+    # torch has no uint32: ids become int64 (exact).
+    def tensors(channels):
+        return {name: torch.from_numpy(a.astype(np.int64) if a.dtype == np.uint32 else np.ascontiguousarray(a))
+                for name, a in channels.items()}
+
     if sample.layers is not None:
-        # torch has no uint32: ids become int64 (exact).
-        out["layers"] = {part: {name: torch.from_numpy(a.astype(np.int64) if a.dtype == np.uint32 else a)
-                                for name, a in channels.items()} for part, channels in sample.layers.items()}
+        out["layers"] = {part: tensors(channels) for part, channels in sample.layers.items()}
+    if getattr(sample, "truth", None) is not None:
+        out["truth"] = tensors(sample.truth)
     return out
 
 

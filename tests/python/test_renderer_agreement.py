@@ -44,6 +44,9 @@ class RendererAgreement(unittest.TestCase):
             scenes.write_sonar(inputs, scheme)
             cls.runs[scheme] = sonarsim.Dataset(render(inputs, root / scheme, scheme, "--exr", "--fan"),
                                                 fan=True, layers=True)
+        cls.truths = {scheme: sonarsim.Dataset(render(inputs, root / f"truth_{scheme}", scheme, "--ground-truth"),
+                                               ground_truth=True)
+                      for scheme in ("paper", "footprint")}
         # One folder written by two runs of a split trajectory.
         split = root / "split"
         render(inputs, split, "paper", "--frames", ":11")
@@ -183,6 +186,47 @@ class RendererAgreement(unittest.TestCase):
         self.assertEqual(fan.width % 2, 1)
         np.testing.assert_allclose(fan.plane_to_pixel(0.0, 0.0), ((fan.width - 1) / 2, fan.height - 0.5))
         np.testing.assert_allclose(fan.pixel_to_polar((fan.width - 1) / 2, -0.5), (g.range_max, 0.0))
+
+    def test_ground_truth_agrees_with_the_scene_and_the_image(self):
+        """--ground-truth: each lit pixel's echo-weighted point lies in its pixel (range bin and beam), on
+        the seabed where the seabed alone lights it, at the pixel's mean elevation; ids name the objects
+        and the shadow is dark."""
+        for scheme, ds in self.truths.items():
+            g = ds.geometry
+            self.assertEqual(ds.truth_channels(), ds.manifest["layers"]["image"]["ground_truth"])
+            rows, cols = np.mgrid[0:g.rows, 0:g.cols]
+            shadows = 0
+            for f in ds:
+                t, image = f.truth, f.layers
+                self.assertIsNone(image)  # layers not asked for
+                self.assertEqual(t["point_world"].shape, (g.rows, g.cols, 3))
+                self.assertEqual(t["object_id"].dtype, np.uint32)
+                intensity = ds.layers(f.frame)["image"]["intensity"]
+                lit = t["object_id"] > 0
+                np.testing.assert_array_equal(lit, intensity > 0, scheme)
+                self.assertEqual(set(np.unique(t["object_id"]).tolist()) - {0}, {2, 3}, scheme)
+                self.assertTrue(np.all((t["object_share"][lit] >= 0.5 - 1e-6) & (t["object_share"][lit] <= 1)))
+                np.testing.assert_array_equal(t["object_share"][~lit], 0)
+                np.testing.assert_allclose(f.pose.body_to_world(t["point_sonar"][lit]), t["point_world"][lit],
+                                           atol=1e-4)
+                R, theta, phi = g.body_to_polar(t["point_sonar"][lit])
+                # The mean of points of one pixel: within the bin (a mean range is no farther than the bin's
+                # far edge, and the mean point a little nearer than the mean range), within the beam.
+                centre = g.range_of_row(rows[lit])
+                spread = t["elevation_spread"][lit]
+                self.assertTrue(np.all(np.abs(R - centre) <= g.bin_size / 2 + 1e-4
+                                       + R * (spread ** 2 + (g.beam_width / 2) ** 2) / 2), scheme)
+                beam = g.azimuth_of_col(cols[lit])
+                self.assertLessEqual(np.max(np.abs(theta - beam)), g.beam_width / 2 + 1e-6, scheme)
+                # The elevation of the mean point is the mean elevation to within the pixel's spread.
+                self.assertTrue(np.all(np.abs(phi - t["elevation"][lit]) <= t["elevation_spread"][lit] + 2e-3),
+                                scheme)
+                seabed = lit & (t["object_id"] == 2) & (t["object_share"] == 1)
+                self.assertGreater(seabed.sum(), 100, scheme)
+                self.assertTrue(np.all(scenes.on_seabed(t["point_world"][seabed], 1e-4)), scheme)
+                self.assertFalse(np.any(t["shadow"] & lit), scheme)
+                shadows += t["shadow"].sum()
+            self.assertGreater(shadows, 10, f"{scheme}: the box casts a shadow")
 
     def test_split_runs_make_one_dataset(self):
         self.assertEqual(self.split.frames, [10, 11, 12])

@@ -154,6 +154,13 @@ class Readers(unittest.TestCase):
         self.write("poses_gt.csv", "frame,time_s,x,y,z,qw,qx,qy,qz\n4,0,0,0,0,1,0,0,0\n")
         with self.assertRaisesRegex(sonarsim.DatasetError, "poses_gt.csv: no pose for frame 5"):
             sonarsim.Dataset(self.dir)
+        self.write("poses_gt.csv", "frame,time_s,x,y,z,qw,qx,qy,qz\n5,0,0,0,0,1,0,0,0\n")
+        with self.assertRaisesRegex(sonarsim.DatasetError, r"render with --ground-truth"):
+            sonarsim.Dataset(self.dir, ground_truth=True)
+        self.write("manifest.json", json.dumps({"frames": [{"frame": 5, "files": ["layers_000005.exr"]}],
+                                                "layers": {"image": {"ground_truth": "elevation"}}}))
+        with self.assertRaisesRegex(sonarsim.DatasetError, r"manifest.json: field layers.image.ground_truth"):
+            sonarsim.Dataset(self.dir, ground_truth=True)
         self.write("manifest.json", json.dumps({"frames": [{"frame": "5"}]}))
         with self.assertRaisesRegex(sonarsim.DatasetError, r"manifest.json: field frames\[0\]"):
             sonarsim.Dataset(self.dir)
@@ -175,6 +182,12 @@ class TorchAdapter(unittest.TestCase):
         np.testing.assert_array_equal(item["position"][1], [1.0, 2.0, 3.0])
         self.assertNotIn("fan", item)
         self.assertEqual(item["layers"]["rays"]["surface_id"][1].dtype, np.int64)  # torch has no uint32
+        self.assertNotIn("truth", item)
+        with_truth = self.sample()
+        with_truth.truth = {"object_id": np.array([[3, 0]], np.uint32), "shadow": np.array([[False, True]])}
+        item = torch_adapter.item(with_truth, fake)
+        self.assertEqual(item["truth"]["object_id"][1].dtype, np.int64)
+        np.testing.assert_array_equal(item["truth"]["shadow"][1], [[False, True]])
         sys.modules["torch"] = fake
         try:
             ds = torch_adapter.TorchDataset([self.sample()] * 3, transform=lambda d: d["frame"])
