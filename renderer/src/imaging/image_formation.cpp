@@ -44,13 +44,13 @@ void check_layout(const RayPattern& pattern, const RayLayers& layers) {
 }
 
 // The one place where both schemes deposit a pixel's echo: `value` into
-// its sum and, when the run records echoes, the contribution `where`
-// describes (where.echo(value) is only worked out then).
+// its sum and, when the run records echoes, the contribution where()
+// describes (called, and its echo worked out, only then).
 template <class Where>
 inline void deposit_echo(std::vector<double>& sums, EchoRecorder* echoes, std::size_t pixel, double value,
                          const Where& where) {
   sums[pixel] += value;
-  if (echoes) echoes->add(pixel, where.echo(value));
+  if (echoes) echoes->add(pixel, where().echo(value));
 }
 
 // A contribution from one point: a ray's hit (or a part of an elevation
@@ -76,12 +76,11 @@ void deposit_points(const RayPattern& pattern, const RayLayers& layers, const So
       if (!layers.hit[i]) continue;
       const int m = bin_of(layers.range[i]);
       if (m == 0) continue;
-      PointEcho where;
-      if (echoes)
-        where = {pattern.elevation_rad[i], layers.range[i], Imath::V3d(pattern.directions[i]),
-                 layers.surface_id.empty() ? 0u : layers.surface_id[i]};
       deposit_echo(sums, echoes, static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples,
-                   static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i], where);
+                   static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i], [&] {
+                     return PointEcho{pattern.elevation_rad[i], layers.range[i], Imath::V3d(pattern.directions[i]),
+                                      layers.surface_id.empty() ? 0u : layers.surface_id[i]};
+                   });
     }
   }
 }
@@ -300,7 +299,8 @@ class FootprintSplatter {
   }
 
   void add(int m, int beam, double value) {
-    deposit_echo(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value, where_);
+    deposit_echo(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value,
+                 [this]() -> const SpanEcho& { return where_; });
   }
   // What the deposits that follow come from, when echoes are recorded: the
   // mesh, the plane and its side (each span's sines are set per bin).
