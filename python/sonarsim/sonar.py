@@ -10,15 +10,23 @@ integers at bin and beam centres.
 """
 import json
 import math
+import pathlib
 
 import numpy as np
 
 from .errors import DatasetError
 
-# The fields the geometry reads, with their JSON types.
-_NUMBERS = ("azimuth_aperture_deg", "elevation_aperture_deg", "range_min_m", "range_max_m")
-_INTEGERS = ("beams", "rays_per_beam", "azimuth_samples", "range_bins", "seed")
-SCHEMES = ("paper", "stratified", "footprint")
+# The description's fields, defaults and limits: the schema the renderer's parser is tested against
+# (tests/renderer/sonar/sonar_schema_test.cpp), shipped with the package.
+SCHEMA = json.loads((pathlib.Path(__file__).with_name("sonar_description.schema.json")).read_text(encoding="utf-8"))
+_FIELDS = SCHEMA["properties"]
+# The fields the geometry reads; azimuth_samples may be absent (its default).
+_GEOMETRY = ("azimuth_aperture_deg", "elevation_aperture_deg", "range_min_m", "range_max_m", "beams",
+             "rays_per_beam", "azimuth_samples", "range_bins", "seed")
+_OPTIONAL = ("azimuth_samples",)
+SCHEMES = tuple(_FIELDS["elevation_scheme"]["enum"])
+_BOUNDS = (("minimum", lambda v, b: v >= b, ">="), ("maximum", lambda v, b: v <= b, "<="),
+           ("exclusiveMinimum", lambda v, b: v > b, ">"), ("exclusiveMaximum", lambda v, b: v < b, "<"))
 
 
 def read_sonar_json(path):
@@ -34,30 +42,39 @@ def read_sonar_json(path):
     return data
 
 
+def _check_field(data, field, source):
+    spec = _FIELDS[field]
+    value = data.get(field, spec["default"] if field in _OPTIONAL else None)
+    integer = spec["type"] == "integer"
+    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)) \
+            or not math.isfinite(value):
+        raise DatasetError(source, f"field {field}", f"{'an integer' if integer else 'a number'} is needed, "
+                                                      f"got {json.dumps(value)}")
+    for key, holds, sign in _BOUNDS:
+        if key in spec and not holds(value, spec[key]):
+            raise DatasetError(source, f"field {field}", f"must be {sign} {spec[key]}, got {value}")
+    return value
+
+
 def check_sonar(data, source):
     if not isinstance(data, dict):
         raise DatasetError(source, "", "not a JSON object")
-    for field in _NUMBERS + _INTEGERS:
-        value = data.get(field)
-        integer = field in _INTEGERS
-        if field == "azimuth_samples" and value is None:
-            continue  # 1 when absent
-        if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)) \
-                or not math.isfinite(value):
-            raise DatasetError(source, f"field {field}", f"{'an integer' if integer else 'a number'} is needed, "
-                                                          f"got {json.dumps(value)}")
-    for field in ("azimuth_aperture_deg", "elevation_aperture_deg", "range_max_m", "beams", "rays_per_beam",
-                  "range_bins"):
-        if not data[field] > 0:
-            raise DatasetError(source, f"field {field}", f"must be positive, got {data[field]}")
-    if not 0 <= data["range_min_m"] < data["range_max_m"]:
-        raise DatasetError(source, "field range_min_m", f"must be in [0, range_max_m), got {data['range_min_m']}")
-    if data.get("azimuth_samples", 1) < 1:
-        raise DatasetError(source, "field azimuth_samples", f"must be at least 1, got {data['azimuth_samples']}")
+    v = {field: _check_field(data, field, source) for field in _GEOMETRY}
+    if not v["range_min_m"] < v["range_max_m"]:
+        raise DatasetError(source, "field range_min_m", f"must be in [0, range_max_m), got {v['range_min_m']}")
+    rays = v["beams"] * v["azimuth_samples"] * v["rays_per_beam"]
+    if rays > SCHEMA["x-max-rays-per-frame"]:
+        raise DatasetError(source, "field rays_per_beam",
+                           f"beams * azimuth_samples * rays_per_beam = {rays} rays a frame, more than the limit of "
+                           f"{SCHEMA['x-max-rays-per-frame']}")
+    pixels = v["beams"] * v["range_bins"]
+    if pixels > SCHEMA["x-max-pixels-per-frame"]:
+        raise DatasetError(source, "field range_bins", f"beams * range_bins = {pixels} pixels a frame, more than "
+                                                       f"the limit of {SCHEMA['x-max-pixels-per-frame']}")
     if data.get("beam_bearings_deg"):
         raise DatasetError(source, "field beam_bearings_deg", "unequally spaced beams are not supported by this "
                                                                "version of sonarsim (equal beams only)")
-    scheme = data.get("elevation_scheme", "paper")
+    scheme = data.get("elevation_scheme", _FIELDS["elevation_scheme"]["default"])
     if scheme not in SCHEMES:
         raise DatasetError(source, "field elevation_scheme", f"one of {', '.join(SCHEMES)}, got {json.dumps(scheme)}")
 

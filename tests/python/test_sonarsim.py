@@ -136,13 +136,45 @@ class Readers(unittest.TestCase):
         self.expect_error(sonarsim.read_pose_csv, "poses.csv", "frame,time_s,x,y,z,qw,qx,qy\n", "header: no column qz")
 
     def test_sonar_json_errors_name_the_field(self):
-        for change, message in (({"beams": 0}, "field beams: must be positive"),
+        for change, message in (({"beams": 0}, "field beams: must be >= 1, got 0"),
                                 ({"beams": 2.5}, "field beams: an integer is needed, got 2.5"),
                                 ({"range_min_m": 7.0}, "field range_min_m: must be in [0, range_max_m)"),
                                 ({"elevation_scheme": "magic"}, "field elevation_scheme: one of paper"),
                                 ({"beam_bearings_deg": [-1.0, 1.0]}, "field beam_bearings_deg: unequally spaced")):
             self.expect_error(sonarsim.read_sonar_json, "sonar.json", json.dumps(dict(SONAR, **change)), message)
         self.expect_error(sonarsim.read_sonar_json, "sonar.json", '{"beams": ', "line 1: not JSON")
+
+    def test_sonar_json_limits_are_the_schemas(self):
+        """Every geometry field refused just past its bound in the schema the renderer is tested against,
+        accepted at it, and the per-frame ray and pixel limits."""
+        schema = sonarsim.sonar.SCHEMA
+        checked = 0
+        for field, spec in schema["properties"].items():
+            if field not in sonarsim.sonar._GEOMETRY:
+                continue
+            step = 1 if spec["type"] == "integer" else 1e-3
+            for key, outside, inside in (("minimum", -step, 0), ("maximum", step, 0),
+                                         ("exclusiveMinimum", 0, step), ("exclusiveMaximum", 0, -step)):
+                if key not in spec:
+                    continue
+                base = dict(SONAR, beams=1, rays_per_beam=1, range_min_m=0.0)
+                self.expect_error(sonarsim.read_sonar_json, "sonar.json",
+                                  json.dumps(dict(base, **{field: spec[key] + outside})), f"field {field}: must be")
+                if field != "range_max_m" or spec[key] + inside > 0:
+                    self.write("sonar.json", json.dumps(dict(base, **{field: spec[key] + inside})))
+                    sonarsim.read_sonar_json(self.dir / "sonar.json")
+                checked += 1
+        self.assertGreaterEqual(checked, 12)
+        rays = schema["x-max-rays-per-frame"]
+        self.write("sonar.json", json.dumps(dict(SONAR, beams=rays // 2 ** 20, rays_per_beam=2 ** 20, range_bins=1)))
+        sonarsim.read_sonar_json(self.dir / "sonar.json")
+        self.expect_error(sonarsim.read_sonar_json, "sonar.json",
+                          json.dumps(dict(SONAR, beams=rays // 2 ** 20 + 1, rays_per_beam=2 ** 20, range_bins=1)),
+                          "field rays_per_beam: beams * azimuth_samples * rays_per_beam")
+        pixels = schema["x-max-pixels-per-frame"]
+        self.expect_error(sonarsim.read_sonar_json, "sonar.json",
+                          json.dumps(dict(SONAR, beams=pixels // 4096, rays_per_beam=1, range_bins=4097)),
+                          "field range_bins: beams * range_bins")
 
     def test_dataset_errors(self):
         with self.assertRaisesRegex(sonarsim.DatasetError, "not a folder"):
