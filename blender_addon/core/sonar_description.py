@@ -1,8 +1,10 @@
 """The sonar description (the renderer's JSON, renderer/presets/*.json) as plain data.
 
-One table, FIELDS, lists every field with its default and limits, mirroring
-renderer/src/sonar/sonar_description.h; the Blender properties are built from
-it, so a field is declared once on this side.
+One table, FIELDS, lists every field with its default and limits, as the
+schema python/sonarsim/sonar_description.schema.json gives them (the renderer's
+parser is tested against that schema, and this table too, in
+tests/addon/test_core.py); the Blender properties are built from it, so a
+field is declared once on this side.
 """
 from dataclasses import dataclass
 import json
@@ -34,6 +36,9 @@ class Field:
 
 
 INT32_MAX = 2**31 - 1  # Blender's IntProperty limit
+# The renderer's per-frame limits: beams * azimuth_samples * rays_per_beam rays, beams * range_bins pixels.
+MAX_RAYS_PER_FRAME = 2**28
+MAX_PIXELS_PER_FRAME = 2**28
 
 FIELDS = (
     Field(("name",), "string", "Sonar", "Name"),
@@ -177,6 +182,14 @@ def check(description, source):
             _fail(source, f"beam_bearings_deg[{i}]", f"must be within +-azimuth_aperture_deg / 2 ({half:g}), got {x:g}")
         if i > 0 and not x > bearings[i - 1]:
             _fail(source, f"beam_bearings_deg[{i}]", f"must be greater than the bearing before it ({bearings[i - 1]:g})")
+    rays = description["beams"] * description["azimuth_samples"] * description["rays_per_beam"]
+    if rays > MAX_RAYS_PER_FRAME:
+        _fail(source, "rays_per_beam", f"beams * azimuth_samples * rays_per_beam = {rays} rays a frame, more than "
+                                       f"the limit of {MAX_RAYS_PER_FRAME}")
+    pixels = description["beams"] * description["range_bins"]
+    if pixels > MAX_PIXELS_PER_FRAME:
+        _fail(source, "range_bins", f"beams * range_bins = {pixels} pixels a frame, more than the limit of "
+                                    f"{MAX_PIXELS_PER_FRAME}")
     noise = description["noise"]
     if not noise["rayleigh_mode"] >= noise["rayleigh_offset"]:
         _fail(source, "noise.rayleigh_mode", f"must be >= noise.rayleigh_offset ({noise['rayleigh_offset']:g})")

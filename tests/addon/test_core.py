@@ -132,6 +132,50 @@ class SonarDescriptionTest(unittest.TestCase):
         self.assertEqual(sonar_description.parse(json.loads(sonar_description.dumps(d)), "again"), d)
 
 
+class SchemaAgreementTest(unittest.TestCase):
+    """The add-on's table of fields against the sonar description's schema, which the renderer's parser is
+    tested against too: the same fields, defaults, limits and names, and the per-frame limits."""
+    schema = json.loads((REPO / "python" / "sonarsim" / "sonar_description.schema.json").read_text())
+
+    def leaves(self, properties, prefix=()):
+        for key, spec in properties.items():
+            if spec.get("type") == "object":
+                yield from self.leaves(spec["properties"], prefix + (key,))
+            else:
+                yield prefix + (key,), spec
+
+    def test_fields_defaults_and_limits(self):
+        schema = dict(self.leaves(self.schema["properties"]))
+        fields = {f.path: f for f in sonar_description.FIELDS}
+        self.assertEqual(set(fields), set(schema))
+        kinds = {"string": "string", "number": "float", "integer": "int", "array": "floats"}
+        for path, spec in schema.items():
+            f = fields[path]
+            self.assertEqual(f.kind, "enum" if "enum" in spec else kinds[spec["type"]], path)
+            if path != ("name",):  # the add-on names a new sonar "Sonar"
+                self.assertEqual(list(f.default) if f.kind == "floats" else f.default, spec["default"], path)
+            if "enum" in spec:
+                self.assertEqual(list(f.items), spec["enum"], path)
+                continue
+            low = spec.get("exclusiveMinimum" if f.exclusive else "minimum")
+            high = spec.get("exclusiveMaximum" if f.exclusive else "maximum")
+            self.assertEqual(f.minimum, low, path)
+            if path == ("seed",):  # Blender's integer properties stop at 2^31 - 1: stricter is fine
+                self.assertLessEqual(f.maximum, high)
+            else:
+                self.assertEqual(f.maximum, high, path)
+        self.assertEqual(sonar_description.MAX_RAYS_PER_FRAME, self.schema["x-max-rays-per-frame"])
+        self.assertEqual(sonar_description.MAX_PIXELS_PER_FRAME, self.schema["x-max-pixels-per-frame"])
+
+    def test_per_frame_limits(self):
+        limit = self.schema["x-max-rays-per-frame"]
+        sonar_description.parse({"beams": limit // 2 ** 20, "rays_per_beam": 2 ** 20}, "s.json")
+        with self.assertRaisesRegex(SonarError, "s.json: field rays_per_beam: beams . azimuth_samples"):
+            sonar_description.parse({"beams": limit // 2 ** 20 + 1, "rays_per_beam": 2 ** 20}, "s.json")
+        with self.assertRaisesRegex(SonarError, "s.json: field range_bins: beams . range_bins"):
+            sonar_description.parse({"beams": 65536, "range_bins": 4097, "rays_per_beam": 1}, "s.json")
+
+
 class FanTest(unittest.TestCase):
     def test_fan_spans_the_field_of_view(self):
         verts, edges = fan.fan_wireframe(30.0, 10.0, 1.0, 4.0, segments=8)
