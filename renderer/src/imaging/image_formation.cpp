@@ -45,12 +45,14 @@ void check_layout(const RayPattern& pattern, const RayLayers& layers) {
 
 // The one place where both schemes deposit a pixel's echo: `value` into
 // its sum and, when the run records echoes, the contribution where()
-// describes (called, and its echo worked out, only then).
-template <class Where>
+// describes (called, and its echo worked out, only then). kRecord is
+// whether echoes are recorded: the run that records none compiles to the
+// plain sum.
+template <bool kRecord, class Where>
 inline void deposit_echo(std::vector<double>& sums, EchoRecorder* echoes, std::size_t pixel, double value,
                          const Where& where) {
   sums[pixel] += value;
-  if (echoes) echoes->add(pixel, where().echo(value));
+  if constexpr (kRecord) echoes->add(pixel, where().echo(value));
 }
 
 // A contribution from one point: a ray's hit (or a part of an elevation
@@ -64,6 +66,7 @@ struct PointEcho {
 
 // Paper and stratified schemes (eq. 2-3): each hit adds w * C * L to the bin
 // of its range in its beam's column.
+template <bool kRecord>
 void deposit_points(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
                     std::vector<double>& sums, EchoRecorder* echoes) {
   const int cols = pattern.columns();
@@ -76,7 +79,7 @@ void deposit_points(const RayPattern& pattern, const RayLayers& layers, const So
       if (!layers.hit[i]) continue;
       const int m = bin_of(layers.range[i]);
       if (m == 0) continue;
-      deposit_echo(sums, echoes, static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples,
+      deposit_echo<kRecord>(sums, echoes, static_cast<std::size_t>(bin_row(m, M)) * pattern.beams + col / pattern.azimuth_samples,
                    static_cast<double>(pattern.weight[i]) * layers.reflectivity[i] * layers.incidence[i], [&] {
                      return PointEcho{pattern.elevation_rad[i], layers.range[i], Imath::V3d(pattern.directions[i]),
                                       layers.surface_id.empty() ? 0u : layers.surface_id[i]};
@@ -182,6 +185,8 @@ struct Ray {
   RayPlane P;
 };
 
+// kRecord: echoes are recorded (into `echoes`, which is then not null).
+template <bool kRecord>
 class FootprintSplatter {
  public:
   FootprintSplatter(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
@@ -299,23 +304,23 @@ class FootprintSplatter {
   }
 
   void add(int m, int beam, double value) {
-    deposit_echo(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value,
+    deposit_echo<kRecord>(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value,
                  [this]() -> const SpanEcho& { return where_; });
   }
   // What the deposits that follow come from, when echoes are recorded: the
   // mesh, the plane and its side (each span's sines are set per bin).
   void from_mesh(std::uint32_t mesh) {
-    if (echoes_) where_.point.mesh = mesh;
+    if constexpr (kRecord) where_.point.mesh = mesh;
   }
   double from_side(double side) {
-    if (echoes_) where_.side = side;
+    if constexpr (kRecord) where_.side = side;
     return side;
   }
 
   // The elevation extent `extent` of a sample, all at its own range.
   void deposit(const Sample& s, double extent, int beam) {
     if (!s.hit || !(extent > 0.0)) return;
-    if (echoes_) where_ = {{s.phi, s.range, s.dir, s.surface}};
+    if constexpr (kRecord) where_ = {{s.phi, s.range, s.dir, s.surface}};
     const int m = range_bin(s.range, rmin_, rmax_, M_);
     if (m != 0) add(m, beam, s.density * extent * s.value);
   }
@@ -386,7 +391,7 @@ class FootprintSplatter {
       if (g_next > g_prev) {
         double x_next = 0.0;
         if constexpr (Reflect::kVaries) x_next = reflect.at(g_next, r_next);
-        if (echoes_) where_.g0 = g_prev, where_.g1 = g_next;
+        if constexpr (kRecord) where_.g0 = g_prev, where_.g1 = g_next;
         reflect.deposit(*this, m, beam, K * (g_next - g_prev), x_prev, x_next);
         x_prev = x_next;
         g_prev = g_next;
@@ -406,7 +411,7 @@ class FootprintSplatter {
     const double rho = std::sqrt(u * u + v * v);
     if (!(rho > 0.0)) return;
     const double q = P.p / rho, K = kappa * rho;
-    if (echoes_) where_.on_plane = true, where_.psi0 = std::atan2(v, u), where_.q = q, where_.axis = axis;
+    if constexpr (kRecord) where_.on_plane = true, where_.psi0 = std::atan2(v, u), where_.q = q, where_.axis = axis;
     // (cos psi, sin psi) of a direction, renormalised so that the range of an
     // end, q / cos psi, and its |sin psi| agree exactly through G: near normal
     // incidence G is too steep to absorb the float rounding of directions.
@@ -612,9 +617,14 @@ void form(const RayPattern& pattern, const RayLayers& layers, const SonarDescrip
 
   if (d.elevation_scheme == ElevationScheme::Footprint) {
     if (refinement) check_layout(refinement->rays, refinement->layers);  // cast with the same request
-    FootprintSplatter(pattern, layers, d, &sums, maps, echoes).run(column_axes(pattern), refinement);
+    if (echoes)
+      FootprintSplatter<true>(pattern, layers, d, &sums, maps, echoes).run(column_axes(pattern), refinement);
+    else
+      FootprintSplatter<false>(pattern, layers, d, &sums, maps).run(column_axes(pattern), refinement);
+  } else if (echoes) {
+    deposit_points<true>(pattern, layers, d, sums, echoes);
   } else {
-    deposit_points(pattern, layers, d, sums, echoes);
+    deposit_points<false>(pattern, layers, d, sums, nullptr);
   }
 
   out.values.resize(sums.size());
@@ -640,7 +650,7 @@ void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const 
   out.intervals.clear();
   if (d.elevation_scheme == ElevationScheme::Footprint && subdivisions > 1 && pattern.rows > 1) {
     check_layout(pattern, layers);
-    FootprintSplatter(pattern, layers, d, nullptr, nullptr).find_jumps(column_axes(pattern), out.intervals);
+    FootprintSplatter<false>(pattern, layers, d, nullptr, nullptr).find_jumps(column_axes(pattern), out.intervals);
   }
   // The sub-rays: row j of column k at the j-th of subdivisions - 1 equal
   // steps between interval k's two rays, in that column's azimuth.
