@@ -18,9 +18,10 @@ if [ "${SONAR_SKIP_BLENDER:-0}" != 1 ]; then
   packages+=(blender gimp-data-extras fonts-dejavu-core)
 fi
 # What only the tests need (scripts/test.sh sets SONAR_TEST_PACKAGES=1):
-# debootstrap, for the Debian 13 root of scripts/test_debian13.sh.
+# debootstrap, for the Debian 13 root of scripts/test_debian13.sh; slurm-wlm and munge, for the one-node
+# Slurm cluster that tests/pipelines/test_slurm_cluster_run.py starts (pipelines/slurm_render.py).
 if [ "${SONAR_TEST_PACKAGES:-0}" = 1 ]; then
-  packages+=(debootstrap)
+  packages+=(debootstrap slurm-wlm munge)
 fi
 
 missing=()

@@ -30,3 +30,15 @@ foreach(_test noise_seed seabed_stats image_stats reproduce_paper)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(pipelines_${_test} PROPERTIES LABELS "python;pipelines" TIMEOUT 120)
 endforeach()
+
+# slurm_render.py: its logic without a cluster, then a real one-node Slurm cluster started by the test
+# (needs root, slurm-wlm and munge: skipped otherwise, exit 77).
+add_test(NAME pipelines_slurm_render COMMAND ${SONAR_PYTHON} -m unittest -v test_slurm_render
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(pipelines_slurm_render PROPERTIES LABELS "python;pipelines;slurm" TIMEOUT 120)
+if(TARGET sonar-render)
+  add_test(NAME pipelines_slurm_cluster COMMAND ${SONAR_PYTHON} test_slurm_cluster_run.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(pipelines_slurm_cluster PROPERTIES LABELS "pipelines;slurm;end_to_end" TIMEOUT 300
+                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>")
+endif()
