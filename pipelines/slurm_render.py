@@ -27,9 +27,9 @@ sys.path.insert(0, str(HERE))
 
 import sonarsim  # noqa: E402
 from blender_addon.core import SonarError  # noqa: E402
-from make_dataset import find_renderer  # noqa: E402
+import make_dataset  # noqa: E402
 from paper_datasets import SEABED_TEXTURES, TRAJECTORIES  # noqa: E402
-from reproduce_paper import dataset_name, write_atomically  # noqa: E402
+from reproduce_paper import RANGE_WINDOW_M, dataset_name, write_atomically  # noqa: E402
 
 PLAN = "plan.json"
 # Options that the pipeline sets per task, or that would break a resumable, mergeable shard.
@@ -183,12 +183,17 @@ def sbatch_options(args):
     return options + list(args.sbatch_arg)
 
 
+def last_line(done):
+    """A failed command's last line of stderr (Slurm's commands print the cause last), or its exit code."""
+    lines = [line.strip() for line in done.stderr.splitlines() if line.strip()]
+    return lines[-1] if lines else f"exit code {done.returncode}"
+
+
 def submit(command):
     """Runs an sbatch --parsable line; returns the job id."""
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
-        lines = [line for line in done.stderr.splitlines() if line.strip()]
-        raise SonarError(f"sbatch failed: {lines[-1] if lines else f'exit code {done.returncode}'}")
+        raise SonarError(f"sbatch failed: {last_line(done)}")
     return done.stdout.strip().split(";")[0]
 
 
@@ -199,7 +204,7 @@ def queued(names):
     done = subprocess.run(["squeue", "--noheader", "--format=%i", f"--name={','.join(names)}"],
                           capture_output=True, text=True)
     if done.returncode != 0:
-        raise SonarError(f"squeue failed: {done.stderr.strip() or done.returncode}")
+        raise SonarError(f"squeue failed: {last_line(done)}")
     return done.stdout.split()
 
 
@@ -258,9 +263,7 @@ def run_merge(plan_path):
         if not os.path.exists(os.path.join(out, "manifest.json")):
             done = subprocess.run([plan["renderer"], "--merge-shards", "--out", out], capture_output=True, text=True)
             if done.returncode != 0:
-                lines = [line for line in done.stderr.splitlines() if line.strip()]
-                raise SonarError(f"{out}: sonar-render --merge-shards failed: "
-                                 f"{lines[-1] if lines else f'exit code {done.returncode}'}")
+                raise SonarError(f"{out}: sonar-render --merge-shards failed: {last_line(done)}")
         problem = manifest_problem(out, read_manifest(os.path.join(out, "manifest.json")), frames)
         if problem:
             raise SonarError(f"{os.path.join(out, 'manifest.json')}: {problem}")
@@ -301,6 +304,22 @@ def datasets_from_spec(path):
     return spec.get("name") or pathlib.Path(path).stem, datasets
 
 
+def export_paper_datasets(work, textures, trajectories, blender):
+    """Exports, here, those of the paper's datasets that WORK does not hold yet, as reproduce_paper.py does:
+    one Blender start per seabed for its trajectories, the range window 2.5-5 m, each dataset's own seed."""
+    for texture in textures:
+        todo = [j for j in trajectories
+                if not os.path.exists(os.path.join(work, dataset_name(texture, j), "export"))]
+        if not todo:
+            continue
+        window = f"{RANGE_WINDOW_M[0]!r}:{RANGE_WINDOW_M[1]!r}"
+        first = make_dataset.parse_args(["--texture", texture, "--trajectory", todo[0], "--range", window,
+                                         "--blender", blender, "--out", os.path.join(work, dataset_name(texture, todo[0]))])
+        print(f"slurm_render: exporting {texture} ({', '.join(todo)}) with Blender", flush=True)
+        make_dataset.export_with_blender(first, first.out / "export", also=[
+            (j, pathlib.Path(work, dataset_name(texture, j), "export").resolve()) for j in todo[1:]])
+
+
 def paper_datasets(work, textures, trajectories, options):
     """The paper's datasets as reproduce_paper.py lays them out: WORK/<seabed>_<trajectory>/export (exported)
     rendered into .../images."""
@@ -310,7 +329,7 @@ def paper_datasets(work, textures, trajectories, options):
             folder = os.path.join(work, dataset_name(texture, trajectory))
             export = os.path.join(folder, "export")
             if not os.path.isfile(os.path.join(export, "poses.csv")):
-                raise SonarError(f"{export}: not exported (make_dataset.py or reproduce_paper.py exports it)")
+                raise SonarError(f"{export}: not exported (--export exports it here with Blender)")
             datasets.append(Dataset(dataset_name(texture, trajectory), os.path.join(folder, "images"),
                                     {"input": export}, options, export))
     return datasets
@@ -339,6 +358,9 @@ def parse_args(argv):
                    help="with --paper: these seabeds only")
     p.add_argument("--trajectories", nargs="+", choices=TRAJECTORIES, default=list(TRAJECTORIES),
                    help="with --paper: these trajectories only")
+    p.add_argument("--export", action="store_true",
+                   help="with --paper: first export here, with Blender, the datasets WORK does not hold yet")
+    p.add_argument("--blender", default="blender", help="with --export: Blender's executable")
     p.add_argument("--shard-size", type=int, default=100, help="frames per array task (default 100)")
     p.add_argument("--name", help="Slurm job name (default sonar-<dataset or spec name>)")
     p.add_argument("--jobs-dir", help="where the job scripts, plan and task logs go (default slurm/<name>)")
@@ -370,12 +392,14 @@ def main(argv=None):
     try:
         if args.merge:
             return run_merge(args.merge)
-        args.renderer = find_renderer(args.renderer) if not args.renderer else args.renderer
+        args.renderer = args.renderer or make_dataset.find_renderer(None)
         if args.spec:
             name, datasets = datasets_from_spec(args.spec)
             for dataset in datasets:
                 dataset.options += args.options
         elif args.paper:
+            if args.export and not args.dry_run:
+                export_paper_datasets(args.paper, args.textures, args.trajectories, args.blender)
             name, datasets = "paper", paper_datasets(args.paper, args.textures, args.trajectories, args.options)
         else:
             inputs = {k: getattr(args, k) for k in INPUTS if getattr(args, k)}

@@ -150,7 +150,7 @@ class SlurmCluster:
             "MpiDefault=none", "SelectType=select/cons_tres", "SelectTypeParameters=CR_CPU",
             "SchedulerType=sched/backfill", "SchedulerParameters=sched_interval=2,bf_interval=2",
             "JobAcctGatherType=jobacct_gather/none", "AccountingStorageType=accounting_storage/none",
-            f"JobCompType=jobcomp/filetxt", f"JobCompLoc={r / 'log' / 'jobcomp.txt'}",
+            "JobCompType=jobcomp/filetxt", f"JobCompLoc={r / 'log' / 'jobcomp.txt'}",
             f"PlugStackConfig={r / 'plugstack.conf'}",
             "ReturnToService=2", "MinJobAge=600", "KillWait=5", "InactiveLimit=0",
             " ".join(f"{k}={v}" for k, v in fields.items()) + " NodeAddr=127.0.0.1 State=UNKNOWN",
