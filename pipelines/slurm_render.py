@@ -84,19 +84,27 @@ def manifest_problem(out, manifest, frames):
     """Why `manifest` (parsed JSON) does not account for exactly `frames` with their files in `out`, or ''."""
     if not isinstance(manifest, dict) or not isinstance(manifest.get("frames"), list):
         return "no frames list"
+    if manifest.get("complete") is False:
+        return "the run did not finish (complete: false)"
     listed = [entry.get("frame") if isinstance(entry, dict) else None for entry in manifest["frames"]]
     if listed != list(frames):
         missing = sorted(set(frames) - set(listed))
         return f"frames {missing[:3]}... missing" if missing else "frames other than the trajectory's"
     for entry in manifest["frames"]:
-        for name in entry.get("files", []):
-            if not os.path.isfile(os.path.join(out, name)):
+        names = entry.get("files", [])
+        for name, size in zip(names, entry.get("bytes", [None] * len(names))):
+            path = os.path.join(out, name)
+            if not os.path.isfile(path):
                 return f"frame {entry['frame']}: {name} missing"
+            if size is not None and os.path.getsize(path) != size:
+                return f"frame {entry['frame']}: {name} holds {os.path.getsize(path)} bytes, not {size}"
     return ""
 
 
 def shard_done(out, frames, first, last):
-    """Whether the shard first:last of `out` is complete: its manifest lists its frames, whose files exist."""
+    """Whether the shard first:last of `out` is complete: its manifest says so and lists its frames, whose files
+    exist with their recorded sizes. (Shards of another size, from an earlier --shard-size, do not count: their
+    frames are kept by sonar-render --resume only within their own shard; --merge-shards takes them in.)"""
     manifest = read_manifest(os.path.join(out, shard_manifest(first, last)))
     return manifest is not None and manifest.get("frame_range") == f"{first}-{last}" and \
         not manifest_problem(out, manifest, [f for f in frames if first <= f < last])
@@ -111,15 +119,6 @@ def dataset_done(dataset):
     if problem:
         raise SonarError(f"{path}: {problem} (remove it to merge the shards again)")
     return True
-
-
-def foreign_shards(dataset, ranges):
-    """Shard manifests in the dataset's folder that this shard size does not make (another --shard-size)."""
-    expected = {shard_manifest(a, b) for a, b in ranges}
-    if not os.path.isdir(dataset.out):
-        return []
-    return sorted(n for n in os.listdir(dataset.out) if n.startswith("manifest_frames_") and n.endswith(".json")
-                  and n not in expected)
 
 
 def array_ids(ids):
@@ -143,10 +142,6 @@ def plan_tasks(datasets, size):
         ranges = shards(dataset.frames, size)
         if dataset_done(dataset):
             continue
-        foreign = foreign_shards(dataset, ranges)
-        if foreign:
-            raise SonarError(f"{os.path.join(dataset.out, foreign[0])}: a shard of another size than "
-                             f"--shard-size {size} (submit with the size it was rendered with)")
         merge.append(d)
         for first, last in ranges:
             if not shard_done(dataset.out, dataset.frames, first, last):

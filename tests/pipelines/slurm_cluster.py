@@ -152,7 +152,7 @@ class SlurmCluster:
             "JobAcctGatherType=jobacct_gather/none", "AccountingStorageType=accounting_storage/none",
             "JobCompType=jobcomp/filetxt", f"JobCompLoc={r / 'log' / 'jobcomp.txt'}",
             f"PlugStackConfig={r / 'plugstack.conf'}",
-            "ReturnToService=2", "MinJobAge=600", "KillWait=5", "InactiveLimit=0",
+            "ReturnToService=2", "MinJobAge=600", "KillWait=5", "InactiveLimit=0", "MailProg=/bin/true",
             " ".join(f"{k}={v}" for k, v in fields.items()) + " NodeAddr=127.0.0.1 State=UNKNOWN",
             f"PartitionName={self.partition} Nodes={host} Default=YES MaxTime=INFINITE State=UP",
         ]

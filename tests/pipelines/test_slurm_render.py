@@ -22,17 +22,16 @@ def write_poses(path, frames):
     path.write_text(HEADER + "".join(f"{f},{f / 10},0,0,1,1,0,0,0\n" for f in frames))
 
 
-def write_shard(out, frames, first, last, files=True):
+def write_shard(out, frames, first, last, complete=True):
     """What sonar-render --frames first:last leaves: its frames' PNGs and its manifest."""
     out.mkdir(parents=True, exist_ok=True)
     entries = []
     for f in frames:
         if first <= f < last:
-            entries.append({"frame": f, "time_s": f / 10, "files": [f"frame_{f:06d}.png"]})
-            if files:
-                (out / f"frame_{f:06d}.png").write_bytes(b"png")
+            entries.append({"frame": f, "time_s": f / 10, "files": [f"frame_{f:06d}.png"], "bytes": [3]})
+            (out / f"frame_{f:06d}.png").write_bytes(b"png")
     (out / f"manifest_frames_{first}-{last}.json").write_text(
-        json.dumps({"frame_range": f"{first}-{last}", "frames": entries}))
+        json.dumps({"frame_range": f"{first}-{last}", "complete": complete, "frames": entries}))
 
 
 class ShardsTest(unittest.TestCase):
@@ -66,15 +65,19 @@ class CompletenessTest(unittest.TestCase):
         (self.out / "frame_000002.png").unlink()
         self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 0, 4))
 
-    def test_an_interrupted_shard_has_frames_but_no_manifest(self):
-        write_shard(self.out, range(10), 4, 8)
+    def test_an_interrupted_shard_is_not_done(self):
+        write_shard(self.out, [4, 5], 4, 8, complete=False)  # killed after two frames landed
+        self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 4, 8))
         (self.out / "manifest_frames_4-8.json").unlink()
         self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 4, 8))
-        (self.out / "manifest_frames_4-8.json").write_text('{"frames": [')  # truncated
+        (self.out / "manifest_frames_4-8.json").write_text('{"frames": [')  # not a manifest
         self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 4, 8))
 
-    def test_a_manifest_of_other_frames_does_not_count(self):
+    def test_a_manifest_of_other_frames_or_sizes_does_not_count(self):
         write_shard(self.out, [4, 5, 6], 4, 8)  # frame 7 missing from the list
+        self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 4, 8))
+        write_shard(self.out, range(10), 4, 8)
+        (self.out / "frame_000005.png").write_bytes(b"pn")  # not the size the manifest recorded
         self.assertFalse(slurm_render.shard_done(str(self.out), range(10), 4, 8))
 
     def test_resubmission_plans_only_the_incomplete_shards(self):
@@ -92,10 +95,9 @@ class CompletenessTest(unittest.TestCase):
         with self.assertRaisesRegex(SonarError, r"manifest.json: frame 9: frame_000009.png missing"):
             slurm_render.plan_tasks([self.dataset], 4)
 
-    def test_shards_of_another_size_are_refused(self):
+    def test_shards_of_another_size_do_not_count(self):
         write_shard(self.out, range(10), 0, 5)
-        with self.assertRaisesRegex(SonarError, r"manifest_frames_0-5.json: a shard of another size"):
-            slurm_render.plan_tasks([self.dataset], 4)
+        self.assertEqual(slurm_render.plan_tasks([self.dataset], 4)[1], [0, 1, 2])
 
 
 class ScriptsTest(unittest.TestCase):
