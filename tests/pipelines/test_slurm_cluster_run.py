@@ -60,6 +60,14 @@ class SlurmRenderRun(unittest.TestCase):
                  for line in stdout.splitlines() if line.startswith(("array job", "merge job"))}
         return words.get("array job"), words["merge job"]
 
+    @staticmethod
+    def landed_frames(manifest):
+        """The frames a manifest lists as landed ([] while it is missing or being replaced)."""
+        try:
+            return json.loads(manifest.read_text())["frames"]
+        except (OSError, ValueError, KeyError):
+            return []
+
     def assert_same_as_local(self):
         cluster = files(self.out)
         shard_manifests = {n for n in cluster if n.startswith("manifest_frames_")}
@@ -82,11 +90,10 @@ class SlurmRenderRun(unittest.TestCase):
         self.assertEqual(again.returncode, 1)
         self.assertIn("still queued or running", again.stderr)
 
-        # Cancel the last task once its first frames have landed, before its shard is complete.
-        last = [f"frame_{f:06d}.png" for f in range(FRAMES - SHARD, FRAMES)]
+        # Cancel the last task once its manifest lists landed frames, before its shard is complete.
         deadline = time.monotonic() + 120
-        while not any((self.out / n).exists() for n in last):
-            self.assertLess(time.monotonic(), deadline, "task 3 wrote no frame in 120 s")
+        while not self.landed_frames(self.out / "manifest_frames_60-80.json"):
+            self.assertLess(time.monotonic(), deadline, "task 3 landed no frame in 120 s")
             time.sleep(0.01)
         cancel = CLUSTER.client(["scancel", f"{array}_3"])
         self.assertEqual(cancel.returncode, 0, cancel.stderr)
@@ -96,8 +103,10 @@ class SlurmRenderRun(unittest.TestCase):
         self.assertEqual(states["3"], "CANCELLED")
         self.assertNotEqual(CLUSTER.job_states(merge)[merge], "COMPLETED")
         self.assertFalse((self.out / "manifest.json").exists())
-        self.assertFalse((self.out / "manifest_frames_60-80.json").exists(), "task 3 finished before the cancel")
-        landed = {n: (self.out / n).stat() for n in last if (self.out / n).exists()}
+        # The cancelled shard's manifest lists the frames that landed (SIGTERM: those under way land too).
+        shard = json.loads((self.out / "manifest_frames_60-80.json").read_text())
+        self.assertIs(shard["complete"], False, "task 3 finished before the cancel")
+        landed = {n: (self.out / n).stat() for e in shard["frames"] for n in e["files"]}
         self.assertTrue(0 < len(landed) < SHARD, len(landed))
 
         second = self.submit()
