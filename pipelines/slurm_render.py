@@ -165,7 +165,8 @@ def render_script(datasets, tasks, renderer):
 
 
 def merge_script(plan_path):
-    return "\n".join(["#!/bin/bash", "# Merges the shards of every dataset and checks every frame (pipelines/slurm_render.py).",
+    return "\n".join(["#!/bin/bash",
+                      "# Merges the shards of every dataset and checks every frame (pipelines/slurm_render.py).",
                       "set -euo pipefail", f"exec /usr/bin/python3 {shlex.quote(str(HERE / 'slurm_render.py'))} "
                       f"--merge {shlex.quote(str(plan_path))}", ""])
 
@@ -203,6 +204,16 @@ def queued(names):
     return done.stdout.split()
 
 
+def max_array_size():
+    """The cluster's MaxArraySize (task ids must be below it), from scontrol show config; None if not shown."""
+    done = subprocess.run(["scontrol", "show", "config"], capture_output=True, text=True)
+    for line in done.stdout.splitlines():
+        key, _, value = line.partition("=")
+        if key.strip() == "MaxArraySize" and value.strip().isdigit():
+            return int(value.strip())
+    return None
+
+
 def run_submission(args, datasets):
     """Writes the job scripts and the plan into the jobs folder, submits the missing shards and the merge."""
     tasks, missing, merge = plan_tasks(datasets, args.shard_size)
@@ -234,6 +245,10 @@ def run_submission(args, datasets):
     if held:
         raise SonarError(f"jobs {','.join(held)} named {args.name} are still queued or running (squeue): "
                          "wait for them or scancel them first")
+    limit = max_array_size() if missing else None
+    if limit is not None and missing[-1] >= limit:
+        raise SonarError(f"{len(tasks)} shards: task id {missing[-1]} is beyond the cluster's MaxArraySize "
+                         f"({limit}): submit with a larger --shard-size")
     write_atomically(plan, json.dumps({"renderer": args.renderer, "datasets": [datasets[d].to_json() for d in merge],
                                        "frames": [datasets[d].frames for d in merge]}, indent=1) + "\n")
     write_atomically(render_sh, render_script(datasets, tasks, args.renderer))
@@ -309,7 +324,8 @@ def export_paper_datasets(work, textures, trajectories, blender):
             continue
         window = f"{RANGE_WINDOW_M[0]!r}:{RANGE_WINDOW_M[1]!r}"
         first = make_dataset.parse_args(["--texture", texture, "--trajectory", todo[0], "--range", window,
-                                         "--blender", blender, "--out", os.path.join(work, dataset_name(texture, todo[0]))])
+                                         "--blender", blender,
+                                         "--out", os.path.join(work, dataset_name(texture, todo[0]))])
         print(f"slurm_render: exporting {texture} ({', '.join(todo)}) with Blender", flush=True)
         make_dataset.export_with_blender(first, first.out / "export", also=[
             (j, pathlib.Path(work, dataset_name(texture, j), "export").resolve()) for j in todo[1:]])

@@ -75,8 +75,9 @@ def descendants(pid):
 class SlurmCluster:
     """A one-node cluster in a temporary folder (kept with `keep=True`, for its logs)."""
 
-    def __init__(self, cpus=None, partition="test", name="sonartest", keep=False):
+    def __init__(self, cpus=None, partition="test", name="sonartest", max_array_size=1001, keep=False):
         self.partition, self.name, self.keep = partition, name, keep
+        self.max_array_size = max_array_size
         self.cpus = cpus
         self.root = None
         self.daemons = {}
@@ -153,6 +154,7 @@ class SlurmCluster:
             "JobCompType=jobcomp/filetxt", f"JobCompLoc={r / 'log' / 'jobcomp.txt'}",
             f"PlugStackConfig={r / 'plugstack.conf'}",
             "ReturnToService=2", "MinJobAge=600", "KillWait=5", "InactiveLimit=0", "MailProg=/bin/true",
+            f"MaxArraySize={self.max_array_size}",
             " ".join(f"{k}={v}" for k, v in fields.items()) + " NodeAddr=127.0.0.1 State=UNKNOWN",
             f"PartitionName={self.partition} Nodes={host} Default=YES MaxTime=INFINITE State=UP",
         ]

@@ -22,8 +22,8 @@ SCRIPT = REPO / "pipelines" / "slurm_render.py"
 EXAMPLE = REPO / "examples" / "default"
 FRAMES, SHARD = 80, 20  # 4 array tasks
 SKIP = 77
-# Slow enough frames (~35 ms of CPU each, paper scheme with 4096 rays a beam) that a task can be caught mid-shard.
-SONAR = {"rays_per_beam": 4096, "elevation_scheme": "paper", "intensity": {"mode": "normalized", "gain": 700}}
+# Slow enough frames (~70 ms of CPU each, paper scheme with 8192 rays a beam) that a task can be caught mid-shard.
+SONAR = {"rays_per_beam": 8192, "elevation_scheme": "paper", "intensity": {"mode": "normalized", "gain": 700}}
 CLUSTER = None
 
 
@@ -48,9 +48,9 @@ class SlurmRenderRun(unittest.TestCase):
 
     def submit(self, *extra):
         return subprocess.run(["/usr/bin/python3", str(SCRIPT), *self.inputs, "--out", str(self.out),
-                               "--shard-size", str(SHARD), "--name", "sonar-test", "--jobs-dir", str(self.tmp / "jobs"),
-                               "--partition", CLUSTER.partition, "--time", "10", "--renderer",
-                               os.environ["SONAR_RENDER"], *extra],
+                               "--shard-size", str(SHARD), *extra, "--name", "sonar-test",
+                               "--jobs-dir", str(self.tmp / "jobs"), "--partition", CLUSTER.partition,
+                               "--time", "10", "--renderer", os.environ["SONAR_RENDER"]],
                               capture_output=True, text=True, env=CLUSTER.env, cwd=self.tmp)
 
     @staticmethod
@@ -59,14 +59,6 @@ class SlurmRenderRun(unittest.TestCase):
         words = {line.split()[0] + " " + line.split()[1]: line.split()[2].rstrip(":")
                  for line in stdout.splitlines() if line.startswith(("array job", "merge job"))}
         return words.get("array job"), words["merge job"]
-
-    @staticmethod
-    def landed_frames(manifest):
-        """The frames a manifest lists as landed ([] while it is missing or being replaced)."""
-        try:
-            return json.loads(manifest.read_text())["frames"]
-        except (OSError, ValueError, KeyError):
-            return []
 
     def assert_same_as_local(self):
         cluster = files(self.out)
@@ -81,6 +73,11 @@ class SlurmRenderRun(unittest.TestCase):
         self.assertIn("--array=0-3", dry.stdout)
         self.assertFalse((self.tmp / "jobs").exists())  # a dry run writes nothing
 
+        # 16 shards of 5 frames need task ids up to 15: beyond this cluster's MaxArraySize, 10.
+        small = self.submit("--shard-size", "5")
+        self.assertEqual(small.returncode, 1)
+        self.assertIn("task id 15 is beyond the cluster's MaxArraySize (10)", small.stderr)
+
         first = self.submit()
         self.assertEqual(first.returncode, 0, first.stderr)
         self.assertIn("4 shard(s) of up to 20 frames, 0 complete, 4 to render", first.stdout)
@@ -90,9 +87,10 @@ class SlurmRenderRun(unittest.TestCase):
         self.assertEqual(again.returncode, 1)
         self.assertIn("still queued or running", again.stderr)
 
-        # Cancel the last task once its manifest lists landed frames, before its shard is complete.
+        # Cancel the last task once its first frame has landed, before its shard is complete.
+        last = [self.out / f"frame_{f:06d}.png" for f in range(FRAMES - SHARD, FRAMES)]
         deadline = time.monotonic() + 120
-        while not self.landed_frames(self.out / "manifest_frames_60-80.json"):
+        while not any(p.exists() for p in last):
             self.assertLess(time.monotonic(), deadline, "task 3 landed no frame in 120 s")
             time.sleep(0.01)
         cancel = CLUSTER.client(["scancel", f"{array}_3"])
@@ -108,6 +106,7 @@ class SlurmRenderRun(unittest.TestCase):
         self.assertIs(shard["complete"], False, "task 3 finished before the cancel")
         landed = {n: (self.out / n).stat() for e in shard["frames"] for n in e["files"]}
         self.assertTrue(0 < len(landed) < SHARD, len(landed))
+        print(f"task 3 cancelled with {len(landed)} of its {SHARD} frames landed", file=sys.stderr)
 
         second = self.submit()
         self.assertEqual(second.returncode, 0, second.stderr)
@@ -145,7 +144,7 @@ def main():
         return SKIP
     started = time.monotonic()
     try:
-        CLUSTER = SlurmCluster().__enter__()
+        CLUSTER = SlurmCluster(max_array_size=10).__enter__()
     except SlurmUnavailable as error:
         print(f"SKIP: no Slurm cluster here: {error}")
         return SKIP

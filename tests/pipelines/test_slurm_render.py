@@ -163,7 +163,8 @@ class CommandLineTest(unittest.TestCase):
                   "datasets[1].options: expected a list of strings"),
                  ({"out": "o", "poses": "poses.csv", "scene": "s", "options": ["--frames=1:2"]},
                   "datasets[1]: options: --frames=1:2 is set by the pipeline"),
-                 ({"out": "o", "sonar": "didson300"}, "datasets[1]: needs input (an exported folder) or scene and poses"),
+                 ({"out": "o", "sonar": "didson300"},
+                  "datasets[1]: needs input (an exported folder) or scene and poses"),
                  ({"out": "o", "scene": "s", "poses": "nowhere.csv"}, "nowhere.csv")]
         good = {"out": "a", "scene": "s.gltf", "poses": "poses.csv", "sonar": "didson300"}
         for entry, message in cases:
