@@ -13,7 +13,7 @@ namespace sonar {
 struct Pose {
   std::int64_t frame = 0;
   double time_s = 0.0;
-  Imath::V3d position;
+  Imath::V3d position{0.0, 0.0, 0.0};  // Imath leaves a default vector uninitialised
   Imath::Quatd orientation;  // Imath::Quatd(r = w, v = (x, y, z))
   std::size_t line = 0;      // its row's line in the pose CSV, for messages (0: not read from a file)
 };
