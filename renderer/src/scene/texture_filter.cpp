@@ -247,7 +247,6 @@ FootprintFilter::FootprintFilter(const Texture& texture) {
     l.texels = t.texels.data();
     l.width = t.width;
     l.height = t.height;
-    l.stride = t.channels;
     l.per_u = t.width > 1 ? static_cast<float>(t.width) : 0.0f;  // 0: the axis does not count
     l.per_v = t.height > 1 ? static_cast<float>(t.height) : 0.0f;
     l.sampler = TextureSampler(t);

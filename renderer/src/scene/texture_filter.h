@@ -86,16 +86,16 @@ class FootprintFilter {
   float taps_per_texel(int k) const { return levels_.at(static_cast<std::size_t>(k)).taps_per_texel; }
 
  private:
-  // One level as the lookups read it: texels of `stride` floats (the red
-  // channel first), its texels per unit of u and of v (0 for an axis of one
+  // One level as the lookups read it: its texels (in place, channels
+  // interleaved), its texels per unit of u and of v (0 for an axis of one
   // texel, along which the interpolant is constant), a sampler for wrap modes other than Repeat; with Repeat
-  // on both axes, the red channel alone (`red`, one float a texel) and each
-  // row's integral of the interpolant from x = 0 to n, n = 0..width
-  // (`prefix`, width + 1 doubles a row; texel coordinates, texel centres at
-  // whole numbers).
+  // on both axes, the red channel alone (`red`, one float a texel, rows
+  // `pitch` apart) and each row's integral of the interpolant from x = 0 to
+  // n, n = 0..width (`prefix`, width + 1 doubles a row; texel coordinates,
+  // texel centres at whole numbers).
   struct Level {
     const float* texels = nullptr;
-    int width = 0, height = 0, stride = 1;
+    int width = 0, height = 0;
     float per_u = 1.0f, per_v = 1.0f;
     float taps_per_texel = 1.0f;
     TextureSampler sampler;

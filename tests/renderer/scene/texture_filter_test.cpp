@@ -192,7 +192,8 @@ TEST(FootprintFilter, SmallFootprintsOnWhiteNoiseStayWithinTheTapErrorBound) {
     const V2f a(static_cast<float>(la * std::cos(th) * texel), static_cast<float>(la * std::sin(th) * texel));
     const V2f b(static_cast<float>(-lb * std::sin(th) * texel), static_cast<float>(lb * std::cos(th) * texel));
     const double exact = brute_force_mean(t, c, a, b, 64);
-    err2 += (f.average(c, a, b) - exact) * (f.average(c, a, b) - exact);
+    const double err = f.average(c, a, b) - exact;
+    err2 += err * err;
     var += (exact - mean) * (exact - mean);
   }
   EXPECT_LT(std::sqrt(err2 / var), 0.03);
