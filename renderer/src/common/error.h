@@ -20,11 +20,27 @@ class InputError : public std::runtime_error {
   const std::string& message() const { return message_; }
 
  private:
+  // Parts quote the input (a JSON key, a glTF name) and may hold control
+  // characters: they are escaped (\n, \xNN), so what() stays one line.
   static std::string compose(const std::string& f, const std::string& l, const std::string& m) {
     std::string s;
     if (!f.empty()) s += f + ": ";
     if (!l.empty()) s += l + ": ";
-    return s + m;
+    s += m;
+    std::string out;
+    for (const unsigned char c : s) {
+      if (c == '\n') {
+        out += "\\n";
+      } else if (c < 0x20 || c == 0x7f) {
+        const char* digits = "0123456789abcdef";
+        out += "\\x";
+        out += digits[c >> 4];
+        out += digits[c & 15];
+      } else {
+        out += static_cast<char>(c);
+      }
+    }
+    return out;
   }
   std::string file_, location_, message_;
 };
