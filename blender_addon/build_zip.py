@@ -3,8 +3,10 @@
     /usr/bin/python3 blender_addon/build_zip.py [--out dist/sonar_sim.zip]
 
 The zip holds the package as sonar_sim/, with copies of what it reads from
-the rest of the repository: the sonar presets (renderer/presets/*.json) and
-the seabed texture package with its photographs (textures/). With
+the rest of the repository: the sonarsim package (python/sonarsim, as
+sonar_sim/sonarsim: the pose CSV and sonar description readers and writers),
+the sonar presets (renderer/presets/*.json) and the seabed texture package
+with its photographs (textures/). With
 --renderer PATH (an installed sonar-render, as `cmake --install` places it),
 the zip records that path in sonar_sim/installed.json, and the add-on runs
 that renderer without being configured.
@@ -33,6 +35,8 @@ def contents():
     for path in _files(ADDON_DIR):
         if path.name != "build_zip.py":
             yield f"{PACKAGE}/{path.relative_to(ADDON_DIR).as_posix()}", path
+    for path in _files(REPO / "python" / "sonarsim"):
+        yield f"{PACKAGE}/sonarsim/{path.relative_to(REPO / 'python' / 'sonarsim').as_posix()}", path
     for path in sorted((REPO / "renderer" / "presets").glob("*.json")):
         yield f"{PACKAGE}/presets/{path.name}", path
     for path in _files(REPO / "textures"):

@@ -101,8 +101,8 @@ def seabed_hits(rays, sonar):
     for needed in ("hit", "range"):
         if needed not in rays:
             raise ValueError(f"the EXR's rays part has no '{needed}' layer")
-    bins, r_min, r_max = sonar["range_bins"], sonar["range_min_m"], sonar["range_max_m"]
-    beams, samples = sonar["beams"], sonar.get("azimuth_samples", 1)
+    geometry = sonarsim.SonarGeometry(sonar)
+    beams, samples = geometry.cols, geometry.azimuth_samples
     hit = rays["hit"] > 0.5
     if hit.shape[1] != beams * samples:
         raise ValueError(f"the EXR has {hit.shape[1]} ray columns, sonar.json says {beams} x {samples}")
@@ -110,9 +110,9 @@ def seabed_hits(rays, sonar):
     if "surface_id" in rays and hit.any():
         ids, counts = np.unique(rays["surface_id"][hit], return_counts=True)
         seabed &= rays["surface_id"] == ids[np.argmax(counts)]
-    m = np.ceil((rays["range"] - r_min) / (r_max - r_min) * bins)
-    inside = hit & (m >= 1) & (m <= bins)
-    return np.where(inside, bins - m, np.nan), seabed & inside
+    row = geometry.bin_row(rays["range"])
+    inside = hit & (row >= 0)
+    return np.where(inside, row, np.nan), seabed & inside
 
 
 def regions_from_rays(rays, sonar):
@@ -221,7 +221,7 @@ def statistics(inputs, rows=None, frames=None, nearest_first=False):
         if folder is None or not (folder / "sonar.json").is_file():
             raise ValueError("regions need the EXR layers and sonar.json of a renderer output folder, "
                              "or --seabed/--water/--shadow rows")
-        sonar = json.loads((folder / "sonar.json").read_text())
+        sonar = sonarsim.read_sonar_json(folder / "sonar.json")
         masks = []
         for n in numbers:
             exr = folder / f"layers_{n:06d}.exr"

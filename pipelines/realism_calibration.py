@@ -25,7 +25,8 @@ import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "pipelines"))
-import image_stats  # noqa: E402
+import image_stats  # noqa: E402  (puts python/ on the path)
+import sonarsim  # noqa: E402
 
 REAL = REPO / "data" / "real_oculus"
 ROWS = {"seabed": (253, 453), "water": (523, 683)}   # image rows (farthest first) of the pings' lines 250-450, 20-180
@@ -55,21 +56,18 @@ def plane_gltf(size=20.0, reflectivity=0.5):
                           {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]}
 
 
-def poses_csv():
+def poses():
     """Frames 0-2 at rest, then one frame per forward step of MOVES_M."""
     half = math.radians(TILT_DEG) / 2
     q = (math.cos(half), 0.0, math.sin(half), 0.0)  # pitched down: +tilt about body y
-    rows = ["frame,time_s,x,y,z,qw,qx,qy,qz"]
-    for f, x in enumerate([0.0] * REST_FRAMES + list(MOVES_M)):
-        rows.append(f"{f},{f / 10:.17g},{x:.17g},0,{ALTITUDE_M:.17g},{q[0]:.17g},{q[1]:.17g},{q[2]:.17g},{q[3]:.17g}")
-    return "\n".join(rows) + "\n"
+    return [sonarsim.Pose(f, f / 10, (x, 0.0, ALTITUDE_M), q) for f, x in enumerate([0.0] * REST_FRAMES + list(MOVES_M))]
 
 
 def render(renderer, sonar, out):
-    scene, poses = out / "scene.gltf", out / "poses.csv"
+    scene, poses_path = out / "scene.gltf", out / "poses.csv"
     scene.write_text(json.dumps(plane_gltf()))
-    poses.write_text(poses_csv())
-    subprocess.run([str(renderer), "--scene", str(scene), "--poses", str(poses), "--sonar", sonar,
+    sonarsim.write_pose_csv(poses_path, poses())
+    subprocess.run([str(renderer), "--scene", str(scene), "--poses", str(poses_path), "--sonar", sonar,
                     "--out", str(out / "images"), "--quiet", "--overwrite"], check=True)
     return out / "images"
 

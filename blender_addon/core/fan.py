@@ -1,11 +1,7 @@
 """Wire outline of a sonar's field of view, in the sonar body frame (x forward, y port, z up)."""
 import math
 
-
-def direction(azimuth, elevation):
-    """Unit vector for azimuth (from +x towards +y) and elevation (from the x-y plane towards +z)."""
-    ce = math.cos(elevation)
-    return (ce * math.cos(azimuth), ce * math.sin(azimuth), math.sin(elevation))
+from . import sonarsim
 
 
 def fan_wireframe(azimuth_aperture_deg, elevation_aperture_deg, range_min, range_max, segments=16):
@@ -15,7 +11,7 @@ def fan_wireframe(azimuth_aperture_deg, elevation_aperture_deg, range_min, range
     verts, edges = [], []
 
     def point(r, az, el):
-        verts.append(tuple(r * c for c in direction(az, el)))
+        verts.append(tuple(float(c) for c in r * sonarsim.direction(az, el)))
         return len(verts) - 1
 
     def arc(r, fixed_el=None, fixed_az=None):

@@ -1,24 +1,13 @@
 """Poses of the sonar: quaternions (w, x, y, z), Blender's XYZ Euler angles, the pose CSV.
 
-Pose CSV (the renderer's input): header frame,time_s,x,y,z,qw,qx,qy,qz; position
-in the world (metres, Z up); unit quaternion rotating body (x forward, y port,
-z up) to world.
+The pose CSV (the renderer's input) and its Pose are sonarsim's (sonarsim.poses).
 """
-import csv
-from dataclasses import dataclass
 import math
 
-from . import SonarError
+from . import SonarError, reported, sonarsim
 
-CSV_COLUMNS = ("frame", "time_s", "x", "y", "z", "qw", "qx", "qy", "qz")
-
-
-@dataclass(frozen=True)
-class Pose:
-    frame: int
-    time_s: float
-    position: tuple      # (x, y, z) metres
-    orientation: tuple   # unit quaternion (w, x, y, z), body -> world
+Pose = sonarsim.Pose
+read_pose_csv = sonarsim.read_pose_csv
 
 
 def quat_multiply(a, b):
@@ -62,20 +51,5 @@ def canonical(q):
 
 
 def write_pose_csv(path, poses):
-    """Writes the poses; floats are written as repr(), which reads back to the same double."""
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        out = csv.writer(f, lineterminator="\n")
-        out.writerow(CSV_COLUMNS)
-        for p in poses:
-            values = (*p.position, *p.orientation)
-            if not all(math.isfinite(v) for v in values):
-                raise SonarError(f"frame {p.frame}: the sonar pose is not finite ({values})")
-            out.writerow((p.frame, repr(p.time_s), *map(repr, values)))
-
-
-def read_pose_csv(path):
-    with open(path, newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    return [Pose(int(r["frame"]), float(r["time_s"]),
-                 tuple(float(r[k]) for k in "xyz"),
-                 tuple(float(r[k]) for k in ("qw", "qx", "qy", "qz"))) for r in rows]
+    with reported():
+        sonarsim.write_pose_csv(path, poses)

@@ -4,11 +4,14 @@ Columns are found by name and extra columns ignored; the position is the
 sonar's in the world (metres, Z up) and the quaternion (w, x, y, z) rotates
 body (x forward, y port, z up) to world. Quaternions are normalised on load,
 a zero one is an error, and frame numbers strictly increase -- as the
-renderer reads the file.
+renderer reads the file. write_pose_csv writes one (the Blender add-on's
+export), every float as the shortest decimal that reads back to it.
 """
 import csv
 from dataclasses import dataclass
 import math
+import os
+import pathlib
 import sys
 
 import numpy as np
@@ -91,3 +94,25 @@ def read_pose_csv(path):
         raise DatasetError(path, "", "no poses")
     return poses
 
+
+def write_pose_csv(path, poses):
+    """Writes the poses (anything with frame, time_s, position, orientation) atomically: the file is either
+    the old one or the complete new one. Floats are written as repr(), which reads back to the same double;
+    a non-finite value is a DatasetError naming the frame."""
+    path = pathlib.Path(path)
+    rows = []
+    for p in poses:
+        values = (p.time_s, *p.position, *p.orientation)
+        if not all(math.isfinite(v) for v in values):
+            raise DatasetError(path, f"frame {p.frame}", f"the sonar pose is not finite ({values[1:]})")
+        rows.append((int(p.frame), *map(repr, map(float, values))))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        with open(tmp, "x", newline="", encoding="utf-8") as f:  # the umask's mode, as any file
+            out = csv.writer(f, lineterminator="\n")
+            out.writerow(COLUMNS)
+            out.writerows(rows)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

@@ -8,75 +8,34 @@ column 0 the port-most beam. Bin m (1-based) holds ranges in
 theta_b = A/2 - (b + 1/2) A/Nb. Continuous (row, column) coordinates put
 integers at bin and beam centres.
 """
-import json
 import math
-import pathlib
 
 import numpy as np
 
+from . import description
 from .errors import DatasetError
 
-# The description's fields, defaults and limits: the schema the renderer's parser is tested against
-# (tests/renderer/sonar/sonar_schema_test.cpp), shipped with the package.
-SCHEMA = json.loads((pathlib.Path(__file__).with_name("sonar_description.schema.json")).read_text(encoding="utf-8"))
-_FIELDS = SCHEMA["properties"]
-# The fields the geometry reads; azimuth_samples may be absent (its default).
-_GEOMETRY = ("azimuth_aperture_deg", "elevation_aperture_deg", "range_min_m", "range_max_m", "beams",
-             "rays_per_beam", "azimuth_samples", "range_bins", "seed")
-_OPTIONAL = ("azimuth_samples",)
-SCHEMES = tuple(_FIELDS["elevation_scheme"]["enum"])
-_BOUNDS = (("minimum", lambda v, b: v >= b, ">="), ("maximum", lambda v, b: v <= b, "<="),
-           ("exclusiveMinimum", lambda v, b: v > b, ">"), ("exclusiveMaximum", lambda v, b: v < b, "<"))
+SCHEMES = next(f.items for f in description.FIELDS if f.key == "elevation_scheme")
 
 
 def read_sonar_json(path):
-    """The description as a dict, its geometry fields checked (DatasetError naming the field)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as error:
-        raise DatasetError(path, "", error.strerror) from None
-    except json.JSONDecodeError as error:
-        raise DatasetError(path, f"line {error.lineno}", f"not JSON: {error.msg}") from None
-    check_sonar(data, path)
+    """The description, complete (defaults filled in) and checked (DatasetError naming the file and field)."""
+    data = description.load(path)
+    _check_geometry(data, path)
     return data
 
 
-def _check_field(data, field, source):
-    spec = _FIELDS[field]
-    value = data.get(field, spec["default"] if field in _OPTIONAL else None)
-    integer = spec["type"] == "integer"
-    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)) \
-            or not math.isfinite(value):
-        raise DatasetError(source, f"field {field}", f"{'an integer' if integer else 'a number'} is needed, "
-                                                      f"got {json.dumps(value)}")
-    for key, holds, sign in _BOUNDS:
-        if key in spec and not holds(value, spec[key]):
-            raise DatasetError(source, f"field {field}", f"must be {sign} {spec[key]}, got {value}")
-    return value
-
-
 def check_sonar(data, source):
-    if not isinstance(data, dict):
-        raise DatasetError(source, "", "not a JSON object")
-    v = {field: _check_field(data, field, source) for field in _GEOMETRY}
-    if not v["range_min_m"] < v["range_max_m"]:
-        raise DatasetError(source, "field range_min_m", f"must be in [0, range_max_m), got {v['range_min_m']}")
-    rays = v["beams"] * v["azimuth_samples"] * v["rays_per_beam"]
-    if rays > SCHEMA["x-max-rays-per-frame"]:
-        raise DatasetError(source, "field rays_per_beam",
-                           f"beams * azimuth_samples * rays_per_beam = {rays} rays a frame, more than the limit of "
-                           f"{SCHEMA['x-max-rays-per-frame']}")
-    pixels = v["beams"] * v["range_bins"]
-    if pixels > SCHEMA["x-max-pixels-per-frame"]:
-        raise DatasetError(source, "field range_bins", f"beams * range_bins = {pixels} pixels a frame, more than "
-                                                       f"the limit of {SCHEMA['x-max-pixels-per-frame']}")
-    if data.get("beam_bearings_deg"):
+    """The complete description of `data` (a dict as in sonar.json), checked as read_sonar_json checks it."""
+    data = description.parse(data, source)
+    _check_geometry(data, source)
+    return data
+
+
+def _check_geometry(data, source):
+    if data["beam_bearings_deg"]:
         raise DatasetError(source, "field beam_bearings_deg", "unequally spaced beams are not supported by this "
                                                                "version of sonarsim (equal beams only)")
-    scheme = data.get("elevation_scheme", _FIELDS["elevation_scheme"]["default"])
-    if scheme not in SCHEMES:
-        raise DatasetError(source, "field elevation_scheme", f"one of {', '.join(SCHEMES)}, got {json.dumps(scheme)}")
 
 
 def direction(azimuth, elevation):
@@ -100,8 +59,7 @@ class SonarGeometry:
     """Pixel <-> (range, azimuth) <-> body frame of one sonar description (a dict as in sonar.json)."""
 
     def __init__(self, sonar):
-        check_sonar(sonar, "sonar description")
-        self.sonar = sonar
+        self.sonar = sonar = check_sonar(sonar, "sonar description")
         self.rows = sonar["range_bins"]
         self.cols = sonar["beams"]
         self.range_min = float(sonar["range_min_m"])
@@ -110,9 +68,9 @@ class SonarGeometry:
         self.azimuth_aperture = math.radians(sonar["azimuth_aperture_deg"])
         self.elevation_aperture = math.radians(sonar["elevation_aperture_deg"])
         self.beam_width = self.azimuth_aperture / self.cols
-        self.azimuth_samples = sonar.get("azimuth_samples", 1)
+        self.azimuth_samples = sonar["azimuth_samples"]
         self.rays_per_beam = sonar["rays_per_beam"]
-        self.scheme = sonar.get("elevation_scheme", "paper")
+        self.scheme = sonar["elevation_scheme"]
 
     # --- polar image <-> (range, azimuth) -------------------------------------------------------
     def range_of_row(self, row):

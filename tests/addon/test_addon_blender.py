@@ -487,7 +487,8 @@ class InstallableZipTest(unittest.TestCase):
                 z.extractall(tmp / "addons")
             for required in ("sonar_sim/__init__.py", "sonar_sim/blender_manifest.toml",
                              "sonar_sim/presets/didson300.json", "sonar_sim/textures/generators.py",
-                             "sonar_sim/textures/photos/mud.png", "sonar_sim/textures/photos/README.md"):
+                             "sonar_sim/textures/photos/mud.png", "sonar_sim/textures/photos/README.md",
+                             "sonar_sim/sonarsim/__init__.py", "sonar_sim/sonarsim/sonar_description.schema.json"):
                 self.assertIn(required, names)
             self.assertFalse(any("__pycache__" in n for n in names))
             sys.path.insert(0, str(tmp / "addons"))
@@ -496,8 +497,10 @@ class InstallableZipTest(unittest.TestCase):
                 sonar_sim = importlib.import_module("sonar_sim")
                 sonar_sim.register()
                 try:
-                    from sonar_sim.core import resources
+                    from sonar_sim.core import resources, sonarsim as readers
                     self.assertEqual(resources.preset_dir(), tmp / "addons" / "sonar_sim" / "presets")
+                    # The pose CSV and sonar description go through the zip's own copy of sonarsim.
+                    self.assertEqual(pathlib.Path(readers.__file__).parent, tmp / "addons" / "sonar_sim" / "sonarsim")
                     support.empty_scene()
                     bpy.ops.sonar.add_sonar(preset="didson300")
                     self.assertEqual(bpy.context.active_object.sonar.beams, 96)

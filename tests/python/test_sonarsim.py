@@ -136,32 +136,40 @@ class Readers(unittest.TestCase):
         self.expect_error(sonarsim.read_pose_csv, "poses.csv", "frame,time_s,x,y,z,qw,qx,qy\n", "header: no column qz")
 
     def test_sonar_json_errors_name_the_field(self):
-        for change, message in (({"beams": 0}, "field beams: must be >= 1, got 0"),
-                                ({"beams": 2.5}, "field beams: an integer is needed, got 2.5"),
-                                ({"range_min_m": 7.0}, "field range_min_m: must be in [0, range_max_m)"),
-                                ({"elevation_scheme": "magic"}, "field elevation_scheme: one of paper"),
-                                ({"beam_bearings_deg": [-1.0, 1.0]}, "field beam_bearings_deg: unequally spaced")):
+        for change, message in (({"beams": 0}, "field beams: must be >= 1 and <= 65536, got 0"),
+                                ({"beams": 2.5}, "field beams: must be an integer, got 2.5"),
+                                ({"range_min_m": 7.0}, "field range_max_m: must be > range_min_m (7)"),
+                                ({"elevation_scheme": "magic"}, "field elevation_scheme: must be one of paper"),
+                                ({"bemas": 3}, "field bemas: unknown field"),
+                                ({"beams": 2, "beam_bearings_deg": [-1.0, 1.0]}, "field beam_bearings_deg: unequally spaced")):
             self.expect_error(sonarsim.read_sonar_json, "sonar.json", json.dumps(dict(SONAR, **change)), message)
         self.expect_error(sonarsim.read_sonar_json, "sonar.json", '{"beams": ', "line 1: not JSON")
 
     def test_sonar_json_limits_are_the_schemas(self):
-        """Every geometry field refused just past its bound in the schema the renderer is tested against,
+        """Every numeric field refused just past its bound in the schema the renderer is tested against,
         accepted at it, and the per-frame ray and pixel limits."""
-        schema = sonarsim.sonar.SCHEMA
+        schema = sonarsim.description.SCHEMA
         checked = 0
-        for field, spec in schema["properties"].items():
-            if field not in sonarsim.sonar._GEOMETRY:
-                continue
-            step = 1 if spec["type"] == "integer" else 1e-3
-            for key, outside, inside in (("minimum", -step, 0), ("maximum", step, 0),
-                                         ("exclusiveMinimum", 0, step), ("exclusiveMaximum", 0, -step)):
-                if key not in spec:
+        for field in sonarsim.description.FIELDS:
+            step = 1 if field.kind == "int" else 1e-3
+            bounds = (("minimum", -step, 0, field.minimum), ("maximum", step, 0, field.maximum)) if not field.exclusive \
+                else (("exclusiveMinimum", 0, step, field.minimum), ("exclusiveMaximum", 0, -step, field.maximum))
+            for key, outside, inside, bound in bounds:
+                if bound is None:
                     continue
                 base = dict(SONAR, beams=1, rays_per_beam=1, range_min_m=0.0)
-                self.expect_error(sonarsim.read_sonar_json, "sonar.json",
-                                  json.dumps(dict(base, **{field: spec[key] + outside})), f"field {field}: must be")
-                if field != "range_max_m" or spec[key] + inside > 0:
-                    self.write("sonar.json", json.dumps(dict(base, **{field: spec[key] + inside})))
+
+                def at(value):
+                    data = json.loads(json.dumps(base))
+                    node = data
+                    for part in field.path[:-1]:
+                        node = node.setdefault(part, {})
+                    node[field.path[-1]] = value
+                    return json.dumps(data)
+                self.expect_error(sonarsim.read_sonar_json, "sonar.json", at(bound + outside),
+                                  f"field {field.dotted}: must be")
+                if field.key != "range_max_m" or bound + inside > 0:
+                    self.write("sonar.json", at(bound + inside))
                     sonarsim.read_sonar_json(self.dir / "sonar.json")
                 checked += 1
         self.assertGreaterEqual(checked, 12)
