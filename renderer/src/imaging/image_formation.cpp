@@ -18,19 +18,6 @@ int range_bin(double range, double range_min, double range_max, int bins) {
 RangeBinner::RangeBinner(const SonarDescription& d)
     : min_(d.range_min_m), max_(d.range_max_m), bins_(d.range_bins), scale_(d.range_bins / (max_ - min_)) {}
 
-LayerRequest layers_needed(const SonarDescription& d, bool textured_scene) {
-  const bool footprint = d.elevation_scheme == ElevationScheme::Footprint;
-  const bool filter = textured_scene && d.texture_filter == TextureFilter::Footprint;
-  LayerRequest r;
-  r.reflectivity = true;
-  r.incidence = true;
-  r.normal = footprint;
-  r.surface_id = footprint;
-  r.texture_footprint = filter && footprint;
-  r.filtered_reflectivity = filter && !footprint;
-  return r;
-}
-
 namespace {
 
 void check_layout(const RayPattern& pattern, const RayLayers& layers) {

@@ -6,6 +6,7 @@
 #include "acquisition/ray_layers.h"
 #include "acquisition/ray_pattern.h"
 #include "imaging/echo_record.h"
+#include "imaging/layer_needs.h"  // layers_needed: what form_image reads
 #include "scene/texture_filter.h"
 #include "sonar/sonar_description.h"
 
@@ -58,13 +59,6 @@ class RangeBinner {
 
 // Image row of bin m (1..M): M - m.
 inline int bin_row(int m, int bins) { return bins - m; }
-
-// The layers a description's scheme needs from the ray caster.
-// `textured_scene`: the cast scene has textured reflectivities
-// (RayCaster::has_reflectivity_textures); with the Footprint texture filter
-// the footprint scheme then asks for the texture layers it filters per bin,
-// the paper and stratified schemes for rays filtered over their footprints.
-LayerRequest layers_needed(const SonarDescription& d, bool textured_scene = false);
 
 // Sums the rays into bins per the description's scheme and intensity mode
 // (times gain and kReflectivityScale). Output is not clamped: clamping

@@ -1,5 +1,7 @@
 #include "output/frame_products.h"
 
+#include "imaging/layer_needs.h"
+
 #include <sstream>
 
 namespace sonar {
@@ -30,45 +32,44 @@ constexpr auto B = ProductType::ByteFlag;
 
 const std::vector<FrameProduct>& frame_products() {
   static const std::vector<FrameProduct> table = {
-      {"range", R, F, 1, "m", "sonar to hit, 0 if no hit", nullptr, true, false,
+      {"range", R, F, 1, "m", "sonar to hit, 0 if no hit", nullptr, false,
        [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.range; }); }},
-      {"hit", R, B, 1, "", "1 where the ray hit, else 0", nullptr, true, false,
+      {"hit", R, B, 1, "", "1 where the ray hit, else 0", nullptr, false,
        [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.hit; }); }},
-      {"reflectivity", R, F, 1, "", "C in [0, 1], the red of the hit's base colour", &LayerRequest::reflectivity, true,
-       false, [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.reflectivity; }); }},
-      {"incidence", R, F, 1, "", "L, the absolute cosine between the ray and the shading normal", &LayerRequest::incidence, true,
-       false, [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.incidence; }); }},
+      {"reflectivity", R, F, 1, "", "C in [0, 1], the red of the hit's base colour", &LayerRequest::reflectivity, false,
+       [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.reflectivity; }); }},
+      {"incidence", R, F, 1, "", "L, the absolute cosine between the ray and the shading normal", &LayerRequest::incidence, false,
+       [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.incidence; }); }},
       {"normal", R, F, 3, "", "unit geometric normal in the sonar frame (x forward, y port, z up), facing the sonar",
-       &LayerRequest::normal, false, false,
+       &LayerRequest::normal, false,
        [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.normal; }); }},
       {"surface_id", R, U, 1, "",
-       "the object hit: 1 + its glTF node index (manifest.json: surface_ids), 0 if none", &LayerRequest::surface_id,
-       false, false,
+       "the object hit: 1 + its glTF node index (manifest.json: surface_ids), 0 if none", &LayerRequest::surface_id, false,
        [](const FrameLayers& f) { return ray(f, [](const RayLayers& r) -> auto& { return r.surface_id; }); }},
-      {"intensity", I, F, 1, "", "summed echo before noise, unclamped", nullptr, false, false,
+      {"intensity", I, F, 1, "", "summed echo before noise, unclamped", nullptr, false,
        [](const FrameLayers& f) { return f.intensity ? of(f.intensity->values) : ProductData{}; }},
-      {"final", I, F, 1, "", "after noise, clamped to [0, max_intensity]", nullptr, false, false,
+      {"final", I, F, 1, "", "after noise, clamped to [0, max_intensity]", nullptr, false,
        [](const FrameLayers& f) { return f.final_image ? of(f.final_image->values) : ProductData{}; }},
       {"elevation", I, F, 1, "rad", "echo-weighted mean elevation of the pixel's echo (up positive), 0 without echo",
-       nullptr, false, true,
+       nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.elevation; }); }},
       {"elevation_spread", I, F, 1, "rad",
-       "echo-weighted standard deviation of that elevation: the ambiguity the pixel hides", nullptr, false, true,
+       "echo-weighted standard deviation of that elevation: the ambiguity the pixel hides", nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.elevation_spread; }); }},
-      {"point_world", I, F, 3, "m", "echo-weighted mean point of the echo in the world frame", nullptr, false, true,
+      {"point_world", I, F, 3, "m", "echo-weighted mean point of the echo in the world frame", nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.point_world; }); }},
-      {"point_sonar", I, F, 3, "m", "the same point in the sonar frame (x forward, y port, z up)", nullptr, false,
+      {"point_sonar", I, F, 3, "m", "the same point in the sonar frame (x forward, y port, z up)", nullptr,
        true, [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.point_sonar; }); }},
       {"object_id", I, U, 1, "",
        "the object contributing most to the pixel: 1 + its glTF node index (manifest.json: surface_ids), 0 "
        "without echo",
-       nullptr, false, true,
+       nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.object; }); }},
-      {"object_share", I, F, 1, "", "that object's share of the pixel's echo, in (0, 1]", nullptr, false, true,
+      {"object_share", I, F, 1, "", "that object's share of the pixel's echo, in (0, 1]", nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.object_share; }); }},
       {"shadow", I, B, 1, "",
        "1: acoustic shadow (no echo, behind the first hit of some ray of the beam), 0: echo or water before any hit",
-       nullptr, false, true,
+       nullptr, true,
        [](const FrameLayers& f) { return truth(f, [](const PixelTruth& t) -> auto& { return t.shadow; }); }},
   };
   return table;
@@ -87,18 +88,12 @@ std::string frame_products_markdown() {
     for (const std::string& n : channel_names(p)) names += (names.empty() ? "`" : ", `") + n + "`";
     const char* type = p.type == ProductType::Uint ? "uint32" : "float32";
     const char* when = p.part == ProductPart::Image ? (p.ground_truth ? "`--ground-truth`" : "always")
-                       : p.always_in_file        ? "always"
-                                                 : "when image formation uses it";
+                       : p.request               ? ray_layer_rule(p.request).when
+                                                 : "always";
     s << "| " << (p.part == ProductPart::Rays ? "rays" : "image") << " | " << names << " | " << type << " | "
       << (*p.unit ? p.unit : "—") << " | " << when << " | " << p.description << " |\n";
   }
   return s.str();
-}
-
-LayerRequest with_layer_file_products(LayerRequest request) {
-  for (const FrameProduct& p : frame_products())
-    if (p.request && p.always_in_file) request.*p.request = true;
-  return request;
 }
 
 }  // namespace sonar

@@ -1,8 +1,9 @@
 #pragma once
 // Every product a frame's layer file can carry, declared once: its channel
 // name, the EXR part it goes in, its type and size, unit and description.
-// The caster's request for the layer file, the EXR writer, the manifest and
-// the README's table of channels all come from this table.
+// The EXR writer, the manifest and the README's table of channels all come
+// from this table; which ray layers a run casts (and so writes) comes from
+// imaging/layer_needs, which the caster's request comes from too.
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -35,11 +36,9 @@ struct FrameProduct {
   int components;     // 1, or 3 for vectors (channels name.X, name.Y, name.Z)
   const char* unit;   // "" when unitless
   const char* description;
-  // Ray products: the caster's request flag (null: always cast).
+  // Ray products: the layer (null: always cast); the file carries it when
+  // the run cast it, as imaging/layer_needs decides.
   bool LayerRequest::*request;
-  // Ray products the layer file always carries (the caster is asked for them
-  // whenever layers are written).
-  bool always_in_file;
   // Image products: written only when the run asks for the per-pixel ground truth.
   bool ground_truth;
   ProductData (*data)(const FrameLayers& frame);
@@ -52,9 +51,5 @@ std::vector<std::string> channel_names(const FrameProduct& p);
 
 // The README's table of the layer file's channels, in Markdown.
 std::string frame_products_markdown();
-
-// The ray layers a run writing layer files asks the caster for, on top of
-// what image formation needs.
-LayerRequest with_layer_file_products(LayerRequest request);
 
 }  // namespace sonar

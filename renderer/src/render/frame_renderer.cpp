@@ -2,7 +2,6 @@
 
 #include <cstdio>
 
-#include "output/frame_products.h"
 
 namespace sonar {
 
@@ -17,15 +16,6 @@ FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs)
 }
 
 namespace {
-
-LayerRequest request_for(const SonarDescription& d, const FrameOutputs& outputs, const RayCaster& caster) {
-  LayerRequest r = layers_needed(d, caster.has_reflectivity_textures());
-  // The layer file always carries the paper's three matrices; the ground
-  // truth names the objects of the echo.
-  if (outputs.layers) r = with_layer_file_products(r);
-  if (outputs.ground_truth) r.surface_id = true;
-  return r;
-}
 
 FrameOutputs with_implied(FrameOutputs o) {
   o.layers = o.layers || o.ground_truth;
@@ -43,7 +33,7 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
                        ? meshes_within_reach(scene, *poses, pattern_.range_limit_m)
                        : std::vector<char>{}),
       caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_, isa, sonar.texture_filter),
-      request_(request_for(sonar, outputs_, caster_)),
+      request_(sonar::layer_request(layer_needs(sonar, caster_.has_reflectivity_textures(), outputs_.ground_truth))),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
       layer_writer_(outputs_.layers ? make_exr_writer() : nullptr),

@@ -239,7 +239,9 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   const int threads = std::min(settings.threads > 0 ? settings.threads : tbb::this_task_arena::max_concurrency(),
                                tbb::this_task_arena::max_concurrency());
   const int workers = static_cast<int>(std::min<std::size_t>(selected.size(), threads));
-  check_run_memory(estimate_run_memory(scene, sonar, settings.outputs, layers_needed(sonar, !scene.textures.empty()),
+  check_run_memory(estimate_run_memory(scene, sonar, settings.outputs,
+                                       layer_request(layer_needs(sonar, !scene.textures.empty(),
+                                                                 settings.outputs.ground_truth)),
                                        workers),
                    settings.memory_available > 0 ? settings.memory_available : available_memory(), inputs.sonar);
   const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa);

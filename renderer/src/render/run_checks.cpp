@@ -11,7 +11,6 @@
 
 #include "common/error.h"
 #include "imaging/fan_image.h"
-#include "output/frame_products.h"
 
 namespace sonar {
 namespace {
@@ -104,15 +103,10 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   // 16-byte object slot a pixel) and its 41 bytes a pixel, plus the shadow as
   // floats for the EXR.
   const bool layers = outputs.layers || outputs.ground_truth;
-  const LayerRequest exr_request = [&] {
-    LayerRequest r = with_layer_file_products(request);
-    r.surface_id = r.surface_id || outputs.ground_truth;
-    return r;
-  }();
-  const std::uint64_t ray_term = rays * bytes_per_ray(layers ? exr_request : request);
+  const std::uint64_t ray_term = rays * bytes_per_ray(request);
   const std::uint64_t image_term = pixels * (8 + 4 + 4 + 1 + 1 + 1);
   const std::uint64_t fan_term = fan_pixels * 2;
-  const std::uint64_t exr_term = (layers ? rays * (sizeof(float) + bytes_per_ray(exr_request)) + pixels * 8 : 0) +
+  const std::uint64_t exr_term = (layers ? rays * (sizeof(float) + bytes_per_ray(request)) + pixels * 8 : 0) +
                                  (outputs.ground_truth ? pixels * (48 + 4 + 16 + 41 + 4) : 0);
   // Shared: the pattern (direction, elevation, weight, elevation interval a
   // ray), the fan's taps (24 bytes a pixel), the caster's float vertices,

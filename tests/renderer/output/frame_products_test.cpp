@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "imaging/layer_needs.h"
 #include "output/frame_products.h"
 
 namespace sonar {
@@ -59,12 +60,18 @@ TEST(FrameProducts, EveryFilledLayerIsInTheTable) {
     if (p.ground_truth) EXPECT_FALSE(p.data(frame).first) << p.name;
 }
 
-TEST(FrameProducts, TheLayerFileAlwaysCarriesThePapersMatrices) {
-  LayerRequest none;
-  none.reflectivity = none.incidence = false;
-  const LayerRequest r = with_layer_file_products(none);
-  EXPECT_TRUE(r.reflectivity && r.incidence);
-  EXPECT_FALSE(r.normal || r.surface_id);
+TEST(FrameProducts, TheLayerFileCarriesThePapersMatricesInEveryRun) {
+  // The file carries the ray layers a run cast: R (range, hit) always, C and L
+  // because every run casts them.
+  for (const ElevationScheme scheme : {ElevationScheme::Paper, ElevationScheme::Stratified, ElevationScheme::Footprint})
+    for (const bool filter : {false, true})
+      for (const bool truth : {false, true}) {
+        const LayerRequest r = layer_request(LayerNeeds{scheme, filter, truth});
+        EXPECT_TRUE(r.reflectivity && r.incidence);
+        EXPECT_EQ(r.surface_id, truth || scheme == ElevationScheme::Footprint);
+      }
+  for (const FrameProduct& p : frame_products())
+    if (p.request) EXPECT_NO_THROW(ray_layer_rule(p.request)) << p.name;
 }
 
 TEST(FrameProducts, TheReadmeTableIsTheTables) {
