@@ -137,37 +137,26 @@ class SonarDescriptionTest(unittest.TestCase):
 
 
 class SchemaAgreementTest(unittest.TestCase):
-    """The add-on's table of fields against the sonar description's schema, which the renderer's parser is
-    tested against too: the same fields, defaults, limits and names, and the per-frame limits."""
+    """The add-on's table of fields is sonarsim's, from the sonar description's schema (which the renderer's parser
+    is tested against too), but for what Blender needs: the same fields, defaults and limits, and the per-frame
+    limits."""
     schema = json.loads((REPO / "python" / "sonarsim" / "sonar_description.schema.json").read_text())
 
-    def leaves(self, properties, prefix=()):
-        for key, spec in properties.items():
-            if spec.get("type") == "object":
-                yield from self.leaves(spec["properties"], prefix + (key,))
-            else:
-                yield prefix + (key,), spec
-
     def test_fields_defaults_and_limits(self):
-        schema = dict(self.leaves(self.schema["properties"]))
+        schema_fields = {f.path: f for f in sonar_description.sonarsim.description.FIELDS}
         fields = {f.path: f for f in sonar_description.FIELDS}
-        self.assertEqual(set(fields), set(schema))
-        kinds = {"string": "string", "number": "float", "integer": "int", "array": "floats"}
-        for path, spec in schema.items():
-            f = fields[path]
-            self.assertEqual(f.kind, "enum" if "enum" in spec else kinds[spec["type"]], path)
-            if path != ("name",):  # the add-on names a new sonar "Sonar"
-                self.assertEqual(list(f.default) if f.kind == "floats" else f.default, spec["default"], path)
-            if "enum" in spec:
-                self.assertEqual(list(f.items), spec["enum"], path)
-                continue
-            low = spec.get("exclusiveMinimum" if f.exclusive else "minimum")
-            high = spec.get("exclusiveMaximum" if f.exclusive else "maximum")
-            self.assertEqual(f.minimum, low, path)
-            if path == ("seed",):  # Blender's integer properties stop at 2^31 - 1: stricter is fine
-                self.assertLessEqual(f.maximum, high)
+        self.assertEqual(set(fields), set(schema_fields))
+        for path, f in fields.items():
+            if path == ("name",):  # the add-on names a new sonar "Sonar"
+                self.assertEqual(f.default, "Sonar")
+            elif path == ("seed",):  # Blender's integer properties stop at 2^31 - 1: stricter is fine
+                self.assertEqual(f.maximum, 2 ** 31 - 1)
+                self.assertLessEqual(f.maximum, schema_fields[path].maximum)
+                with self.assertRaisesRegex(SonarError, "field seed"):
+                    sonar_description.parse({"seed": 2 ** 31}, "s.json")
             else:
-                self.assertEqual(f.maximum, high, path)
+                self.assertEqual(f, schema_fields[path], path)
+            self.assertTrue(f.label, path)
         self.assertEqual(sonar_description.MAX_RAYS_PER_FRAME, self.schema["x-max-rays-per-frame"])
         self.assertEqual(sonar_description.MAX_PIXELS_PER_FRAME, self.schema["x-max-pixels-per-frame"])
 
