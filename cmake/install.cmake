@@ -1,18 +1,20 @@
 # `cmake --install` and the .deb (CPack): the programs, the presets, the
-# bundled example, the Blender add-on's zip and the textures Python package.
+# bundled example, the Blender add-on's zip, and the sonarsim (datasets) and
+# textures Python packages.
 #
 #   PREFIX/bin/sonar-render, sonar-register
 #   PREFIX/share/sonarsim/presets/        found by the programs beside them (../share/sonarsim/presets)
 #   PREFIX/share/sonarsim/examples/default/
 #   PREFIX/share/sonarsim/blender/sonar_sim.zip   records PREFIX/bin/sonar-render for the add-on
-#   PREFIX/lib/python3/dist-packages/textures/   (python3 -m textures)
+#   PREFIX/lib/python3/dist-packages/sonarsim/   (import sonarsim: datasets, poses, sonar descriptions)
+#   PREFIX/lib/python3/dist-packages/textures/   (python3 -m textures; reads sonar descriptions through sonarsim)
 #
 # The .deb (prefix /usr): `cpack` in the build folder. Its library dependencies come from
 # dpkg-shlibdeps, so a package built on Debian 12 depends on Debian 12's
 # libraries (Embree 3) and one built on Debian 13 on Debian 13's (Embree 4).
 set(SONAR_DATA_DIR "${CMAKE_INSTALL_DATADIR}/sonarsim")
 set(SONAR_PYTHON_DIR "lib/python3/dist-packages" CACHE STRING
-    "Where the textures Python package is installed, relative to the prefix (Debian's layout)")
+    "Where the sonarsim and textures Python packages are installed, relative to the prefix (Debian's layout)")
 set(SONAR_PYTHON_EXE /usr/bin/python3 CACHE FILEPATH "Python that builds the add-on's zip")
 
 foreach(_program sonar-render sonar-register)
@@ -22,7 +24,7 @@ foreach(_program sonar-render sonar-register)
 endforeach()
 install(DIRECTORY renderer/presets/ DESTINATION "${SONAR_DATA_DIR}/presets")
 install(DIRECTORY examples/default DESTINATION "${SONAR_DATA_DIR}/examples" PATTERN "*.py" EXCLUDE)
-install(DIRECTORY textures DESTINATION "${SONAR_PYTHON_DIR}"
+install(DIRECTORY textures python/sonarsim DESTINATION "${SONAR_PYTHON_DIR}"
         PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE)
 
 # The add-on's zip is made at install time, so that it records where this

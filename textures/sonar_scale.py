@@ -20,12 +20,15 @@ At a range r on the seabed, an imaging sonar resolves a cell of
   about one pixel, is still sampled at the Nyquist rate.
 
 A sonar description is the renderer's JSON (a dict, as loaded); missing fields
-take the renderer's defaults (renderer/src/sonar/sonar_description.h).
+take the renderer's defaults. Files are read, defaults filled in and fields
+checked by sonarsim (python/sonarsim), the project's one Python reader of
+the format.
 """
 from dataclasses import dataclass
-import json
+import functools
 import math
 import pathlib
+import sys
 
 from .generators import PRESETS
 
@@ -36,9 +39,20 @@ PHOTO_TEXEL_CELLS = 2.0                                # photo pixel = 2 x the c
 DEFAULT_TEXEL_M = 0.01
 DEFAULT_PHOTO_TEXEL_M = 0.03
 
-# The renderer's defaults for the fields used here.
-_DEFAULTS = {"azimuth_aperture_deg": 29.0, "beams": 96, "range_bins": 512, "range_min_m": 0.0, "range_max_m": 5.0}
 _PACKAGE = pathlib.Path(__file__).resolve().parent
+
+
+@functools.lru_cache(maxsize=None)
+def _sonarsim():
+    """sonarsim: the add-on's zip and an install carry it beside this package; a checkout has it in python/."""
+    try:
+        from .. import sonarsim  # the add-on's zip: sonar_sim/textures beside sonar_sim/sonarsim
+    except ImportError:
+        checkout = _PACKAGE.parent / "python"
+        if (checkout / "sonarsim").is_dir() and str(checkout) not in sys.path:
+            sys.path.insert(0, str(checkout))
+        import sonarsim
+    return sonarsim
 
 
 @dataclass(frozen=True)
@@ -56,7 +70,7 @@ class ResolutionCell:
 
 
 def _field(sonar, name):
-    value = sonar.get(name, _DEFAULTS[name])
+    value = sonar[name] if name in sonar else _sonarsim().description.defaults()[name]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"sonar description: field {name} must be a finite number, got {value!r}")
     return float(value)
@@ -128,9 +142,6 @@ def load_sonar(name_or_path):
         else:
             raise ValueError(f"{name_or_path}: no such sonar description file or preset")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as error:
-        raise ValueError(f"{path}: cannot read the sonar description: {error}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: a sonar description must be a JSON object")
-    return data
+        return _sonarsim().read_sonar_json(path)
+    except _sonarsim().DatasetError as error:
+        raise ValueError(str(error)) from None

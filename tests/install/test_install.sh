@@ -4,7 +4,9 @@
 #     added there is listed), and render the installed example exactly as the
 #     build folder's sonar-render does;
 #   - the add-on's zip is 0644 and records the installed sonar-render;
-#   - python3 -m textures runs from the installed package and finds the presets;
+#   - python3 -m textures runs from the installed package and finds the presets
+#     (read through the installed sonarsim), and sonarsim reads what the
+#     installed sonar-render writes;
 #   - the .deb declares its dependencies, they resolve against this system's
 #     archive (apt-get --simulate), and its files, unpacked, render the example
 #     alike. (scripts/test_debian13.sh also installs it with apt in Debian 13.)
@@ -24,7 +26,8 @@ prefix=$tmp/prefix
 cmake --install "$build" --prefix "$prefix" >"$tmp/install.log" || { cat "$tmp/install.log"; fail "cmake --install"; }
 for f in bin/sonar-render bin/sonar-register share/sonarsim/presets/didson300.json \
          share/sonarsim/examples/default/scene.gltf share/sonarsim/blender/sonar_sim.zip \
-         lib/python3/dist-packages/textures/__init__.py; do
+         lib/python3/dist-packages/textures/__init__.py lib/python3/dist-packages/sonarsim/__init__.py \
+         lib/python3/dist-packages/sonarsim/sonar_description.schema.json; do
   [ -e "$prefix/$f" ] || fail "not installed: $f"
 done
 
@@ -54,6 +57,13 @@ recorded=$(recorded_renderer "$zip")
 (cd "$tmp" && PYTHONPATH=$prefix/lib/python3/dist-packages /usr/bin/python3 -m textures scale --sonar didson300 --range 2.92 \
    >"$tmp/scale.json") || fail "python3 -m textures from the install"
 grep -q '"' "$tmp/scale.json" || fail "python3 -m textures printed nothing"
+# The installed sonarsim (not the checkout's) reads the installed renderer's dataset.
+(cd "$tmp" && PYTHONPATH=$prefix/lib/python3/dist-packages /usr/bin/python3 -c '
+import sys, sonarsim
+assert sonarsim.__file__.startswith(sys.argv[1]), sonarsim.__file__
+ds = sonarsim.Dataset(sys.argv[2])
+assert len(ds) == 2 and ds[1].polar.shape == (ds.sonar["range_bins"], ds.sonar["beams"]), (len(ds), ds[1].polar.shape)
+' "$prefix/lib/python3/dist-packages" "$tmp/installed") || fail "the installed sonarsim does not read the installed renderer's frames"
 
 # The .deb.
 (cd "$tmp" && cpack --config "$build/CPackConfig.cmake" -B "$tmp/pkg" >"$tmp/cpack.log" 2>&1) ||
