@@ -1,8 +1,11 @@
 #include "scene/texture_filter.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <stdexcept>
+
+#include <immintrin.h>
 
 namespace sonar {
 
@@ -261,8 +264,9 @@ FootprintFilter::FootprintFilter(const Texture& texture) {
   // P_j(n + 1) = P_j(n) + (t_n + t_n+1) / 2, t_W being t_0 (Repeat).
   // Level 0's red channel, when it has at least kPadMin texels a side (the
   // tap grid's fast path), with kPad texels of the wrapped texture around it.
-  if (width_ >= kPadMin && height_ >= kPadMin) {
-    const std::size_t pitch = static_cast<std::size_t>(width_) + 2 * kPad;
+  // (The tap grid addresses it with 32-bit offsets.)
+  const std::size_t pitch = static_cast<std::size_t>(width_) + 2 * kPad;
+  if (width_ >= kPadMin && height_ >= kPadMin && pitch * (static_cast<std::size_t>(height_) + 2 * kPad) <= INT_MAX) {
     padded_.resize(pitch * (static_cast<std::size_t>(height_) + 2 * kPad));
     const auto wrap = [](long long i, long long n) { return static_cast<std::size_t>(((i % n) + n) % n); };
     for (long long y = -kPad; y < height_ + kPad; ++y)
@@ -302,6 +306,102 @@ const Texture& FootprintFilter::level(int k) const {
   return coarse_[static_cast<std::size_t>(k - 1)];
 }
 
+namespace {
+
+// The tap grid on a padded level, in texel positions (texel centres at whole
+// numbers): tap (i, j) at (x0, y0) + i (xa, ya) + j (xb, yb), made by the
+// additions of the walk along rows of the grid (the sums' rounding is part of
+// the result), each tap's four texels within the padding of `t` (rows `pitch`
+// floats apart). The sum of the taps' bilinear values, in grid order.
+struct PaddedGrid {
+  const float* t;
+  std::ptrdiff_t pitch;
+  float x0, y0, xa, ya, xb, yb;
+  int na, nb;
+};
+
+// The bilinear value at texel position (x, y), x, y in (-kPad, n + kPad - 1):
+// truncation of x + 32 is floor(x) + 32.
+inline float padded_tap(const float* t, std::ptrdiff_t pitch, float x, float y) {
+  const int ix = static_cast<int>(x + 32.0f) - 32, iy = static_cast<int>(y + 32.0f) - 32;
+  const float fx = x - static_cast<float>(ix), fy = y - static_cast<float>(iy);
+  const float* a = t + static_cast<std::ptrdiff_t>(iy) * pitch + ix;
+  const float* b = a + pitch;
+  const float top = a[0] + fx * (a[1] - a[0]);
+  const float bottom = b[0] + fx * (b[1] - b[0]);
+  return top + fy * (bottom - top);
+}
+
+__attribute__((target("default"))) float padded_grid_sum(const PaddedGrid& g) {
+  float sum = 0.0f, x0 = g.x0, y0 = g.y0;
+  for (int i = 0; i < g.na; ++i, x0 += g.xa, y0 += g.ya) {
+    float x = x0, y = y0;
+    for (int j = 0; j < g.nb; ++j, x += g.xb, y += g.yb) sum += padded_tap(g.t, g.pitch, x, y);
+  }
+  return sum;
+}
+
+// Texels (p[at[k]], p[at[k] + 1]) for k = k0.. k0 + 7 as two vectors,
+// the first of each pair and the second, by 64-bit loads (Zen's gathers
+// are slower than these loads and shuffles).
+struct TexelPairs {
+  __m256 first, second;
+};
+__attribute__((target("avx2"))) inline TexelPairs texel_pairs(const float* p, const int* at) {
+  const auto two = [](const float* p0, const float* p1) __attribute__((target("avx2"))) {
+    return _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p0)),
+                        reinterpret_cast<const __m64*>(p1));
+  };
+  // Lanes [0 1 | 4 5] and [2 3 | 6 7]: shuffles within 128-bit halves put
+  // the eight in order.
+  const __m256 lo = _mm256_set_m128(two(p + at[4], p + at[5]), two(p + at[0], p + at[1]));
+  const __m256 hi = _mm256_set_m128(two(p + at[6], p + at[7]), two(p + at[2], p + at[3]));
+  return {_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0)), _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1))};
+}
+
+// With AVX2: the bilinear values of n taps (padded_tap) eight at a time,
+// with the same operations (no fused multiply-adds): the same bits. px and
+// py hold a multiple of 8 positions, all in the padding.
+__attribute__((target("avx2"))) void padded_taps(const float* t, std::ptrdiff_t pitch, const float* px,
+                                                 const float* py, int n, float* value) {
+  const __m256 k32 = _mm256_set1_ps(32.0f);
+  const __m256i k32i = _mm256_set1_epi32(32), row = _mm256_set1_epi32(static_cast<int>(pitch));
+  alignas(32) int at[8];
+  for (int k = 0; k < n; k += 8) {
+    const __m256 x = _mm256_load_ps(px + k), y = _mm256_load_ps(py + k);
+    const __m256i ix = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(x, k32)), k32i);
+    const __m256i iy = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(y, k32)), k32i);
+    const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(ix)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(iy));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_add_epi32(_mm256_mullo_epi32(iy, row), ix));
+    const TexelPairs a = texel_pairs(t, at), b = texel_pairs(t + pitch, at);
+    const __m256 top = _mm256_add_ps(a.first, _mm256_mul_ps(fx, _mm256_sub_ps(a.second, a.first)));
+    const __m256 bottom = _mm256_add_ps(b.first, _mm256_mul_ps(fx, _mm256_sub_ps(b.second, b.first)));
+    _mm256_store_ps(value + k, _mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))));
+  }
+}
+
+// With AVX2: the taps' positions made by the same walk, a run of whole rows
+// (at most kRun taps) at a time, their values by padded_taps, summed in grid
+// order.
+__attribute__((target("avx2"))) float padded_grid_sum(const PaddedGrid& g) {
+  constexpr int kRun = 256;
+  alignas(32) float px[kRun + 8], py[kRun + 8], value[kRun + 8];
+  float sum = 0.0f, x0 = g.x0, y0 = g.y0;
+  for (int i = 0; i < g.na;) {
+    int n = 0;
+    for (; i < g.na && n + g.nb <= kRun; ++i, x0 += g.xa, y0 += g.ya) {
+      float x = x0, y = y0;
+      for (int j = 0; j < g.nb; ++j, x += g.xb, y += g.yb, ++n) px[n] = x, py[n] = y;
+    }
+    for (int k = n; k % 8 != 0; ++k) px[k] = px[0], py[k] = py[0];  // values computed, not summed
+    padded_taps(g.t, g.pitch, px, py, n, value);
+    for (int k = 0; k < n; ++k) sum += value[k];
+  }
+  return sum;
+}
+
+}  // namespace
+
 // The mean of na x nb bilinear lookups at first + i step_a + j step_b (uv).
 // The generic path is TextureSampler::red per lookup. On a padded level
 // (Repeat, level 0 of at least kPadMin texels a side) the grid is walked in
@@ -313,8 +413,9 @@ template <bool kRepeat>
 float FootprintFilter::grid_mean(const Level& l, Imath::V2f first, Imath::V2f step_a, Imath::V2f step_b, int na,
                                  int nb) const {
   static_assert(kPad >= kMaxSamples + 2 + 2 && kPad < 32, "the tap grid stays inside the padding");
-  float sum = 0.0f;
+  static_assert(static_cast<int>(kMaxSamples * kMaxTapsPerTexel) <= 256, "a row of the grid fits a run");
   if (!kRepeat || !l.padded) {
+    float sum = 0.0f;
     for (int i = 0; i < na; ++i)
       for (int j = 0; j < nb; ++j)
         sum += l.sampler.red(first + step_a * static_cast<float>(i) + step_b * static_cast<float>(j));
@@ -322,24 +423,9 @@ float FootprintFilter::grid_mean(const Level& l, Imath::V2f first, Imath::V2f st
   }
   const float fw = static_cast<float>(l.width), fh = static_cast<float>(l.height);
   // Texel positions (texel centres at whole numbers): c n - 1/2.
-  float x0 = (first.x - floor_of(first.x)) * fw - 0.5f, y0 = (first.y - floor_of(first.y)) * fh - 0.5f;
-  const float xa = step_a.x * fw, ya = step_a.y * fh, xb = step_b.x * fw, yb = step_b.y * fh;
-  const float* t = l.red;
-  const std::ptrdiff_t pitch = l.pitch;
-  for (int i = 0; i < na; ++i, x0 += xa, y0 += ya) {
-    float x = x0, y = y0;
-    for (int j = 0; j < nb; ++j, x += xb, y += yb) {
-      // x, y in (-kPad, n + kPad - 1): truncation of x + 32 is floor(x) + 32.
-      const int ix = static_cast<int>(x + 32.0f) - 32, iy = static_cast<int>(y + 32.0f) - 32;
-      const float fx = x - static_cast<float>(ix), fy = y - static_cast<float>(iy);
-      const float* a = t + static_cast<std::ptrdiff_t>(iy) * pitch + ix;
-      const float* b = a + pitch;
-      const float top = a[0] + fx * (a[1] - a[0]);
-      const float bottom = b[0] + fx * (b[1] - b[0]);
-      sum += top + fy * (bottom - top);
-    }
-  }
-  return sum / static_cast<float>(na * nb);
+  const float x0 = (first.x - floor_of(first.x)) * fw - 0.5f, y0 = (first.y - floor_of(first.y)) * fh - 0.5f;
+  const PaddedGrid g{l.red, l.pitch, x0, y0, step_a.x * fw, step_a.y * fh, step_b.x * fw, step_b.y * fh, na, nb};
+  return padded_grid_sum(g) / static_cast<float>(na * nb);
 }
 
 float FootprintFilter::texels(const Level& l, Imath::V2f e) {

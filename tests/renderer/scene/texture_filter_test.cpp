@@ -4,6 +4,7 @@
 // times the sinc of the footprint's width.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -197,6 +198,38 @@ TEST(FootprintFilter, SmallFootprintsOnWhiteNoiseStayWithinTheTapErrorBound) {
     var += (exact - mean) * (exact - mean);
   }
   EXPECT_LT(std::sqrt(err2 / var), 0.03);
+}
+
+TEST(FootprintFilter, TapGridOfEveryShapeIsTheMeanOfItsBilinearLookups) {
+  // The tap grid on a repeating texture walks texel positions (eight taps
+  // at a time where the CPU has AVX2): every shape it takes, 1-32 taps along
+  // a by 1-8 across, one to many runs of eight with any remainder, at
+  // centres near the texture's corner (the wrap), is the mean of
+  // TextureSampler::red at the same grid points, to float rounding of the
+  // positions (a wrong tap would be off by the texels' spread, ~0.3).
+  const Texture t = white_noise(64, 64, 7);
+  const FootprintFilter f(t);
+  const TextureSampler sampler(t);
+  const float per = f.taps_per_texel(0), texel = 1.0f / 64;
+  int shapes = 0;
+  for (int na = 1; na <= 32; ++na)
+    for (int nb = 1; nb <= 8; ++nb) {
+      // Edges of (n - 0.25) / per texels round to n taps; the longer at most
+      // 8 texels, the shorter at most 2 (the grid's bounds).
+      const float la = (na - 0.25f) / per, lb = (nb - 0.25f) / per;
+      if (std::max(la, lb) > 8.0f || std::min(la, lb) > 2.0f) continue;
+      const V2f a(0.8f * la * texel, 0.6f * la * texel), b(-0.6f * lb * texel, 0.8f * lb * texel);
+      const V2f c(0.003f * static_cast<float>(na), 0.999f - 0.002f * static_cast<float>(nb));
+      const V2f sa = a / static_cast<float>(na), sb = b / static_cast<float>(nb);
+      const V2f first = c - (a - sa) * 0.5f - (b - sb) * 0.5f;
+      double expected = 0.0;
+      for (int i = 0; i < na; ++i)
+        for (int j = 0; j < nb; ++j) expected += sampler.red(first + sa * static_cast<float>(i) + sb * static_cast<float>(j));
+      expected /= na * nb;
+      EXPECT_NEAR(f.average(c, a, b), expected, 2e-5) << na << " x " << nb;
+      ++shapes;
+    }
+  EXPECT_GT(shapes, 100);
 }
 
 TEST(FootprintFilter, SegmentsAreTheExactMeanAlongThem) {
