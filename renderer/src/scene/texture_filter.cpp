@@ -64,7 +64,7 @@ Texture halve(const Texture& in, int in_stride, int channel) {
 // The tap density of a level (see kKinkError): k^2 = (D / sigma) (kKinkError
 // / kTapError), D the RMS second difference of the texels along each axis
 // that has more than two (across the wrap when the axis repeats), sigma
-// their std; 1 for a constant texture.
+// their std, at least kMinTapsPerTexel; 1 for a constant texture (no kinks).
 float tap_density(const float* texels, int width, int height, int stride, bool repeat_x, bool repeat_y) {
   const auto at = [&](long long x, long long y) {
     return static_cast<double>(texels[(static_cast<std::size_t>(y) * width + x) * stride]);
@@ -95,7 +95,8 @@ float tap_density(const float* texels, int width, int height, int stride, bool r
   if (!(variance > 1e-12) || !(count > 0.0) || !std::isfinite(d2)) return 1.0f;
   const double ratio = std::sqrt(d2 / count / variance);
   const double k = std::sqrt(ratio * FootprintFilter::kKinkError / FootprintFilter::kTapError);
-  return static_cast<float>(std::clamp(k, 1.0, static_cast<double>(FootprintFilter::kMaxTapsPerTexel)));
+  return static_cast<float>(std::clamp(k, static_cast<double>(FootprintFilter::kMinTapsPerTexel),
+                                       static_cast<double>(FootprintFilter::kMaxTapsPerTexel)));
 }
 
 // floor without a library call (SSE2 has no rounding instruction);

@@ -17,9 +17,10 @@
 //   lines, in proportion to the texels' second differences over k^2: k is
 //   set per level from its RMS second difference D over its std sigma, the
 //   fewest taps that keep the error near kTapError of the texture's part
-//   (k^2 = D / sigma / (kTapError / kKinkError)): 1 for smooth textures
-//   (Perlin of high correlation, D / sigma 0.05), 3.3 for white noise
-//   (D / sigma 2.45), at most kMaxTapsPerTexel.
+//   (k^2 = D / sigma / (kTapError / kKinkError)), at least
+//   kMinTapsPerTexel: 2 for smooth textures (Perlin of high correlation,
+//   D / sigma 0.05; a cosine of 16 texels a period, 0.15), 3.3 for white
+//   noise (D / sigma 2.45), at most kMaxTapsPerTexel.
 // - Larger ones, on a texture that repeats on both axes: the exact integral
 //   of the bilinear interpolant over the parallelogram, by Green's theorem
 //   (the area integral of f is the boundary integral of F dy, F the
@@ -34,7 +35,8 @@
 //   the longer at most kMaxSamples.
 // Texture detail finer than the footprint is thus averaged, not aliased; the
 // pyramid blurs by at most one level texel, under 1/kMaxExact of the
-// footprint, and the cost of a lookup is bounded.
+// footprint, and the cost of a lookup is bounded (the exact path's by the
+// crossings of texel lines along its edges, at most about 4 kMaxExact).
 #include <cstddef>
 #include <vector>
 
@@ -48,7 +50,14 @@ namespace sonar {
 class FootprintFilter {
  public:
   static constexpr int kMaxSamples = 8;
-  static constexpr int kMaxExact = 16;
+  // The exact path's level: the blur of the box-filtered level it reads
+  // moves the mean by about (1 / kMaxExact)^2 or less of the texture's
+  // part; on the DIDSON 300 over cosines of 5 mm (bins 50-130 texels of
+  // level 0 long) that is 1.3 % relative L2 of the image at 16, 0.28 % at
+  // 32, 0.03 % at 64 (docs/study). 32 keeps the image within half the study's
+  // 0.5 % at twice the cost of 16 on the footprints it concerns (those
+  // spanning more than 16 texels of level 0).
+  static constexpr int kMaxExact = 32;
   // The tap grid's error on a footprint of 1-2 texels, relative to the
   // texture's part (its deviation from the mean), is about kKinkError (D /
   // sigma) / k^2 (measured against a brute-force mean on white noise: 0.22,
@@ -57,6 +66,13 @@ class FootprintFilter {
   // (docs/study).
   static constexpr float kKinkError = 0.09f;
   static constexpr float kTapError = 0.02f;
+  // One tap a texel is the midpoint rule at the texel spacing, whose error
+  // at the interpolant's kinks (kKinkError D / sigma) is 1.4 % of the
+  // texture's part on a cosine of 16 texels a period, 0.45-0.53 % relative
+  // L2 of the study's images of 5-10 cm cosines (docs/study): two a texel
+  // quarter it, within the study's 0.5 % of the image on every smooth
+  // texture; white noise needs more (3.3) and keeps its count.
+  static constexpr float kMinTapsPerTexel = 2.0f;
   static constexpr float kMaxTapsPerTexel = 4.0f;
 
   FootprintFilter() = default;
@@ -82,7 +98,7 @@ class FootprintFilter {
   // gives 0.
   float average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const;
 
-  // The tap grid's taps per texel on level k (1 to kMaxTapsPerTexel).
+  // The tap grid's taps per texel on level k (kMinTapsPerTexel to kMaxTapsPerTexel).
   float taps_per_texel(int k) const { return levels_.at(static_cast<std::size_t>(k)).taps_per_texel; }
 
  private:

@@ -73,30 +73,33 @@ SonarDescription point_sampled(SonarDescription d) {
 }
 
 // The default (footprint splatting, 64 rays) is exact on a flat seabed of
-// constant reflectivity (1e-5), so its error here is the texture filter's:
-// the mean over each bin's footprint from box-filtered mip levels of texels
-// about half the footprint's shorter side (~5 mm), read bilinearly at a few
-// midpoints: a blur of ~(pi 5 mm / lambda)^2 / 6 of the texture's part,
-// 5e-3 at 10 cm (0.3 % of the image, whose texture part is half of it);
-// measured 0.44 % along, 0.54 % across. At 50 cm the footprint lies within
-// a texel and is looked up at its centre, which misses only the texel
-// centres' kinks inside it (measured 0.09 % along, 0.17 % across, that of
-// the beam centre's line). Looking the texture up at each ray's hit instead
-// ties it to the rays, 2.3 cm of seabed apart: along the boresight the
-// image then shows the texture in steps of ray intervals (20 % at 10 cm).
-// At 2 cm (1.25 mm texels) a bin's footprint spans 8 x 13 texels and takes
-// the exact mean of the interpolant over its parallelogram: what is left is
-// the parallelogram's straight edges and the bin's even weight along it,
-// bounded here by the 0.5 % (measured 0.25 % along, 0.05 % across;
-// a mip level of 2-texel footprints, the filter's first version, gave 27 %
-// and 20 %).
+// constant reflectivity (1e-5), so its error here is the texture filter's
+// (16 texels a period). At 10 cm a bin's footprint spans at most 2 x 8
+// texels and takes a grid of bilinear taps, two a texel for so smooth a
+// texture: the midpoint rule's error at the interpolant's kinks, measured
+// 0.12 % (at one tap a texel 0.44 % along, 0.54 % across). At 50 cm the
+// footprint lies within half a texel and is looked up at its centre, which
+// misses only the texel centres' kinks inside it (measured 0.09 % along,
+// 0.17 % across, that of the beam centre's line). Looking the texture up at
+// each ray's hit instead ties it to the rays, 2.3 cm of seabed apart: along
+// the boresight the image then shows the texture in steps of ray intervals
+// (20 % at 10 cm). From 2 cm down (1.25 mm texels and finer) a bin's
+// footprint spans 8 x 13 texels or more and takes the exact mean of the
+// interpolant over its parallelogram on the finest level on which it spans
+// at most 32 texels: at 2 cm level 0, where what is left is the
+// parallelogram's straight edges and the bin's even weight along it
+// (measured 0.13 % along, 0.02 % across; a mip level of 2-texel footprints,
+// the filter's first version, gave 27 % and 20 %); at 5 mm (bins of 50-130
+// texels) a box-filtered level, whose blur is most of the 0.28 % measured
+// (1.3 % when the level was that of 16 texels). Bounds: the 0.5 %,
+// 0.3 % where the measurement is well under it.
 TEST(TexturedSeabedImage, DefaultFollowsTheTexture) {
   const SonarDescription d = resolve_sonar("didson300");
   ASSERT_EQ(d.texture_filter, TextureFilter::Footprint);
   const struct {
     double wavelength, direction, bound;
-  } cases[] = {{0.02, 0.0, 0.005}, {0.02, 90.0, 0.005}, {0.1, 0.0, 0.01},
-               {0.1, 90.0, 0.01},  {0.5, 0.0, 0.003},   {0.5, 90.0, 0.003}};
+  } cases[] = {{0.005, 0.0, 0.005}, {0.005, 90.0, 0.005}, {0.02, 0.0, 0.003}, {0.02, 90.0, 0.003},
+               {0.1, 0.0, 0.003},   {0.1, 90.0, 0.003},   {0.5, 0.0, 0.003},  {0.5, 90.0, 0.003}};
   for (const auto& k : cases) {
     const Seabed seabed(cosine_scene(k.wavelength, k.direction));
     const std::vector<double> exact = seabed.exact(d);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <vector>
 
 #include "scene/texture_filter.h"
 
@@ -152,15 +153,17 @@ TEST(FootprintFilter, LargeFootprintsAreTheExactMeanOfTheInterpolant) {
 }
 
 TEST(FootprintFilter, TapDensityFollowsTheTexelsSecondDifferences) {
-  // k^2 = (D / sigma) kKinkError / kTapError, clamped to [1, kMaxTapsPerTexel].
+  // k^2 = (D / sigma) kKinkError / kTapError, clamped to [kMinTapsPerTexel,
+  // kMaxTapsPerTexel] (1 for a constant texture).
   const double scale = FootprintFilter::kKinkError / FootprintFilter::kTapError;
   // A cosine of period 4 texels along u, one texel high: each second
   // difference is (2 cos(2 pi / 4) - 2) = -2 times the texel, D / sigma = 2.
   const Texture wave = make(64, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.25 * std::cos(2 * kPi * 16 * u); });
   EXPECT_NEAR(FootprintFilter(wave).taps_per_texel(0), std::sqrt(2.0 * scale), 1e-4);
-  // Period 64 texels: D / sigma = 4 sin^2(pi / 64) = 0.0096, under one tap a texel.
+  // Period 64 texels: D / sigma = 4 sin^2(pi / 64) = 0.0096, under one tap a
+  // texel: the floor.
   const Texture slow = make(64, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.25 * std::cos(2 * kPi * u); });
-  EXPECT_EQ(FootprintFilter(slow).taps_per_texel(0), 1.0f);
+  EXPECT_EQ(FootprintFilter(slow).taps_per_texel(0), FootprintFilter::kMinTapsPerTexel);
   // Independent texels: each second difference has variance (1 + 4 + 1)
   // sigma^2, D / sigma = sqrt(6) (within 1 % on 256^2 texels).
   const Texture white = white_noise(256, 256, 7);
@@ -261,6 +264,85 @@ TEST(FootprintFilter, AnAxisOfOneTexelDoesNotCoarsenTheLevel) {
   const V2f c(0.0f, 0.5f), a(12.0f / 256, 0.0f), b(0.0f, 40.0f);
   EXPECT_NEAR(f.average(c, a, b), brute_force_mean(t, c, a, b, 600), 2e-6);
   EXPECT_GT(f.average(c, a, b), 0.6f);  // 0.5 + 0.5 sinc(12 / 16) = 0.65 (the mean: 0.5)
+}
+
+// The exact mean of a one-row Repeat texture's interpolant over a
+// parallelogram whose edges span A and B texels along u (A, B > 0) centred at
+// texel coordinate x (texel centres at whole numbers, x - (A + B) / 2 >= 0):
+// the u coordinate of the parallelogram is the sum of two uniform variables,
+// so the mean is the second difference of F2, the interpolant's second
+// antiderivative, over A x B. On [n, n + 1] the interpolant runs linearly
+// from t_n to t_n+1, so F2 is a cubic there, written out in closed form.
+struct OneRow {
+  std::vector<double> t;
+  double f2(double x) const {
+    const long long w = static_cast<long long>(t.size());
+    double p = 0.0, q = 0.0;  // F and F2 at n
+    long long n = 0;
+    for (; n + 1 <= x; ++n) {
+      const double t0 = t[static_cast<std::size_t>(n % w)], t1 = t[static_cast<std::size_t>((n + 1) % w)];
+      q += p + t0 / 3 + t1 / 6;
+      p += 0.5 * (t0 + t1);
+    }
+    const double g = x - static_cast<double>(n);
+    const double t0 = t[static_cast<std::size_t>(n % w)], t1 = t[static_cast<std::size_t>((n + 1) % w)];
+    return q + p * g + t0 * (g * g / 2 - g * g * g / 6) + t1 * g * g * g / 6;
+  }
+  double mean(double x, double A, double B) const {
+    return (f2(x + (A + B) / 2) - f2(x + (A - B) / 2) - f2(x - (A - B) / 2) + f2(x - (A + B) / 2)) / (A * B);
+  }
+};
+
+// The RMS error, relative to the texture's mean, of footprints on the
+// cosine 0.5 + 0.5 cos of 16 texels a period (the study's textured seabeds,
+// docs/study), one texel high, whose edges span A in [a_lo, a_hi] and B in
+// [b_lo, b_hi] texels along u, at random signs, centres and v extents.
+double cosine_rms_error(double a_lo, double a_hi, double b_lo, double b_hi) {
+  const int w = 1024;
+  const Texture t = make(w, 1, WrapMode::Repeat, [](double u, double) { return 0.5 + 0.5 * std::cos(2 * kPi * 64 * u); });
+  const FootprintFilter f(t);
+  OneRow row;
+  row.t.assign(t.texels.begin(), t.texels.end());
+  std::uint64_t state = 11;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  double err2 = 0.0;
+  const int n = 300;
+  for (int i = 0; i < n; ++i) {
+    const double A = a_lo + (a_hi - a_lo) * uniform(), B = b_lo + (b_hi - b_lo) * uniform();
+    const double sa = uniform() < 0.5 ? -1.0 : 1.0, sb = uniform() < 0.5 ? -1.0 : 1.0;
+    const float cu = static_cast<float>(0.3 + 0.4 * uniform());
+    const V2f c(cu, static_cast<float>(uniform()));
+    const V2f a(static_cast<float>(sa * A / w), static_cast<float>(uniform())), b(static_cast<float>(sb * B / w), 0.0f);
+    // The edges as the filter gets them (float), in texels.
+    const double Af = std::fabs(static_cast<double>(a.x)) * w, Bf = std::fabs(static_cast<double>(b.x)) * w;
+    const double err = f.average(c, a, b) - row.mean(static_cast<double>(c.x) * w - 0.5, Af, Bf);
+    err2 += err * err;
+  }
+  return std::sqrt(err2 / n) / 0.5;
+}
+
+TEST(FootprintFilter, LongFootprintsOnAFineCosineKeepTheStudysBound) {
+  // Footprints of 40-130 texels along the wave and 0.5-20 across it, the
+  // DIDSON 300's range bins over a 5 mm cosine of 16 texels a period
+  // (docs/study): the exact path reads a box-filtered level on which they
+  // span at most kMaxExact texels, whose blur is the error: 0.40 % at
+  // kMaxExact = 32, where the study's images are within 0.3 %; at 16 it was
+  // 1.4 % (the images 1.3 %). Bound: 0.8 %.
+  const double e = cosine_rms_error(40.0, 130.0, 0.5, 20.0);
+  EXPECT_LT(e, 0.008) << e;
+}
+
+TEST(FootprintFilter, SmallFootprintsOnASmoothCosineKeepTheStudysBound) {
+  // Footprints of the tap grid (0.2-2 x 1-8 texels) on the same cosine, the
+  // DIDSON 300's bins over 5-10 cm cosines: the midpoint rule's error at the
+  // interpolant's kinks, 0.81 % at one tap a texel (the study's images
+  // 0.44-0.53 %), 0.21 % at kMinTapsPerTexel (the images within 0.15 %).
+  // Bound: 0.4 %.
+  const double e = cosine_rms_error(0.2, 2.0, 1.0, 8.0);
+  EXPECT_LT(e, 0.004) << e;
 }
 
 TEST(FootprintFilter, BadInputGivesZeroNotGarbage) {
