@@ -181,6 +181,9 @@ def check(description, source, fields=FIELDS):
     noise = description["noise"]
     if not noise["rayleigh_mode"] >= noise["rayleigh_offset"]:
         _fail(source, "noise.rayleigh_mode", f"must be >= noise.rayleigh_offset ({noise['rayleigh_offset']:g})")
+    if noise["model"] == "speckle" and description["azimuth_pattern"] != "none" and noise["beam_width_deg"] > 0:
+        _fail(source, "noise.beam_width_deg", "must be 0 with an azimuth_pattern (the pattern is the speckle's "
+              f"point-spread function across beams), got {noise['beam_width_deg']:g}")
     propagation = description["propagation"]
     if propagation["absorption_db_per_m"] > 0 and propagation["frequency_khz"] > 0:
         _fail(source, "propagation.frequency_khz",

@@ -17,6 +17,9 @@ using noise_math::mix;
 // pixels themselves. Blocks keep the scratch arrays in L1.
 constexpr std::size_t kBlock = 256;
 
+// Salt of the water column's frozen part (noise.frame_correlation).
+constexpr std::uint64_t kFrozenSalt = 0xF202E1C0102ull;
+
 // Two uniforms in (0, 1) per pixel, 24 bits each (never 0, so logarithms stay
 // finite; the Gaussian tail reaches 5.9 sigma), turned into the radius
 // sqrt(-2 ln a) (Rayleigh(1) by inversion) and cos(2 pi b). Cloned for
@@ -36,7 +39,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void draw_bl
 }  // namespace
 
 void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std::int64_t frame,
-                 FinalImage& out) {
+                 FinalImage& out, const std::vector<std::uint8_t>* no_echo) {
   if (d.noise.model == NoiseModel::Speckle)
     throw std::invalid_argument("apply_noise: the speckle model needs the frame's rays (SpeckleModel)");
   out.rows = intensity.rows;
@@ -57,22 +60,36 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   const float per_mode = mode > 0.0f ? 1.0f / mode : 0.0f;
   const std::uint64_t key = mix(mix(d.seed) ^ static_cast<std::uint64_t>(frame));
 
-  alignas(64) float radius[kBlock], cosine[kBlock];
+  // The water column's frozen part (seed, pixel) and fresh part (seed,
+  // frame, pixel): sqrt(c) z_frozen + sqrt(1 - c) z_fresh is Gaussian(0, 1)
+  // and correlates by c between frames. c = 0: the fresh draw alone.
+  const float c = static_cast<float>(p.frame_correlation);
+  const bool frozen = noisy && c > 0.0f;
+  const float frozen_std = std_dev * std::sqrt(c), fresh_std = std_dev * std::sqrt(1.0f - c);
+  const std::uint64_t frozen_key = mix(mix(d.seed ^ kFrozenSalt));
+
+  alignas(64) float radius[kBlock], cosine[kBlock], frozen_radius[kBlock], frozen_cosine[kBlock];
   for (std::size_t first = 0; first < n; first += kBlock) {
     const std::size_t count = std::min(kBlock, n - first);
     if (noisy) draw_block(key, first, count, radius, cosine);
+    if (frozen) {
+      draw_block(frozen_key, first, count, frozen_radius, frozen_cosine);
+      for (std::size_t k = 0; k < count; ++k) frozen_cosine[k] *= frozen_radius[k];
+    }
     const float* in = intensity.values.data() + first;
     float* values = out.values.data() + first;
     std::uint8_t* pixels = out.pixels.data() + first;
+    const std::uint8_t* empty = no_echo ? no_echo->data() + first : nullptr;
     for (std::size_t k = 0; k < count; ++k) {
       float v = in[k];
       // +inf saturates; NaN cannot be told apart from empty.
       if (!(v - v == 0.0f)) v = v > 0.0f ? top : 0.0f;
       if (noisy) {
         const float r = radius[k];
-        const float gauss = mean + std_dev * (r * cosine[k]);  // water column or shadow: Box-Muller
+        const float gauss = frozen ? mean + fresh_std * (r * cosine[k]) + frozen_std * frozen_cosine[k]
+                                   : mean + std_dev * (r * cosine[k]);  // water column or shadow: Box-Muller
         const float echo = add ? v + offset + sigma * r : (mode > 0.0f ? v * ((offset + sigma * r) * per_mode) : v);
-        v = v == 0.0f ? gauss : echo;
+        v = empty ? (empty[k] ? gauss + v : echo) : v == 0.0f ? gauss : echo;
       }
       v = std::min(std::max(v, 0.0f), top);
       values[k] = v;

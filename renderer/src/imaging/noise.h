@@ -24,8 +24,13 @@ struct FinalImage {
 // The paper's noise or none; the speckle model needs the frame's rays and
 // pose (SpeckleModel, imaging/speckle.h): asked for here it is an
 // std::invalid_argument.
+// `no_echo`: per pixel, 1 where the pixel's own column had no echo before
+// the azimuth pattern spread its neighbours' into it (AzimuthKernel::apply);
+// such a pixel keeps the water column's Gaussian, plus what leaked in, rather
+// than taking the echo's Rayleigh model for any trace of a side lobe.
+// Without it, a pixel of intensity 0 is the water column.
 void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std::int64_t frame,
-                 FinalImage& out);
+                 FinalImage& out, const std::vector<std::uint8_t>* no_echo = nullptr);
 
 // The 8-bit image of out.values (in [0, max_intensity]) with the
 // description's gamma: byte = round(255 (value / max)^gamma).

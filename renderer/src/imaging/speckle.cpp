@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "imaging/azimuth_pattern.h"
 #include "imaging/noise_math.h"
 #include "imaging/propagation.h"
 
@@ -50,6 +51,7 @@ constexpr std::uint64_t kScattererSalt = 0x5CA77E12E25EEDull;
 constexpr std::uint64_t kReceiverSalt = 0x12ECE17E12A015Eull;
 constexpr std::uint64_t kUnanchoredSalt = 0x0A4C402EDF1E1Dull;
 constexpr std::uint64_t kLookSalt = 0x100C5A17ull;
+constexpr std::uint64_t kFrozenSalt = 0xF202E17A7E2ull;  // the receiver noise's frozen part
 
 // Look k's seed: the description's for look 0 (the single look's draws), a
 // hash of it and k for the others.
@@ -178,9 +180,17 @@ SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
   }
   const double sb = amplitude_sigma(n.beam_width_deg > 0.0 ? n.beam_width_deg * kPi / 180.0
                                                            : d.azimuth_aperture_deg * kPi / 180.0 / nb);
-  beam_radius_ = nb > 1 ? std::min(nb - 1, static_cast<int>(std::ceil(3.0 * sb / finest))) : 0;
+  const AzimuthKernel pattern(d);  // an azimuth pattern: its amplitude taps are the beam kernel
+  beam_radius_ = !pattern.empty() ? pattern.radius()
+                 : nb > 1         ? std::min(nb - 1, static_cast<int>(std::ceil(3.0 * sb / finest)))
+                                  : 0;
   beam_kernels_.resize(static_cast<std::size_t>(nb));
   for (int b = 0; b < nb; ++b) {
+    if (!pattern.empty()) {
+      for (int k = -beam_radius_; k <= beam_radius_; ++k)
+        beam_kernels_[static_cast<std::size_t>(b)].push_back(pattern.amplitude(b, k));
+      continue;
+    }
     taps.assign(static_cast<std::size_t>(2 * beam_radius_ + 1), 0.0);
     for (int k = -beam_radius_; k <= beam_radius_; ++k) {
       if (b + k < 0 || b + k >= nb) continue;  // beyond the fan: the taps left share the energy
@@ -257,6 +267,12 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   const std::uint64_t unanchored = noise_math::mix(seed ^ kUnanchoredSalt);
   const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
   const std::uint64_t key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
+  // A frozen part (seed, pixel) and a fresh one (seed, frame, pixel), with
+  // complex correlation sqrt(c) between frames: the power's is c.
+  const double c = d_.noise.frame_correlation;
+  const float frozen_amplitude = noise_amplitude * static_cast<float>(std::sqrt(std::sqrt(c)));
+  const float fresh_amplitude = noise_amplitude * static_cast<float>(std::sqrt(1.0 - std::sqrt(c)));
+  const std::uint64_t frozen_key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ kFrozenSalt);
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
   const double per_spacing = 1.0 / spacing_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -273,7 +289,13 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
     }
     // Receiver noise enters before the beamformer and the range filter: the
     // point-spread function shapes it as it shapes the echo.
-    if (noise_amplitude > 0.0f) echo += noise_amplitude * unit_gaussian(noise_math::mix(key + i));
+    if (noise_amplitude > 0.0f) {
+      if (c == 0.0)
+        echo += noise_amplitude * unit_gaussian(noise_math::mix(key + i));
+      else
+        echo += fresh_amplitude * unit_gaussian(noise_math::mix(key + i)) +
+                frozen_amplitude * unit_gaussian(noise_math::mix(frozen_key + i));
+    }
     buf.re[i] = echo.real();
     buf.im[i] = echo.imag();
   }

@@ -11,6 +11,7 @@
 #include "imaging/image_formation.h"
 #include "imaging/noise.h"
 #include "imaging/propagation.h"
+#include "imaging/azimuth_pattern.h"
 #include "imaging/speckle.h"
 #include "output/image_writer.h"
 #include "scene/scene.h"
@@ -36,6 +37,8 @@ struct FrameBuffers {
   IntensityImage intensity;
   FinalImage final_image;
   SpeckleBuffers speckle;  // noise.model = speckle only
+  std::vector<float> azimuth_row;  // an azimuth pattern without the speckle model only: one image row
+  std::vector<std::uint8_t> no_echo;  // the same: pixels without an echo of their own column
   EchoRecorder echoes;     // outputs.ground_truth only (else left empty)
   PixelTruth truth;        // outputs.ground_truth only
   GrayImage polar;  // the 8-bit image handed to the writer
@@ -85,6 +88,9 @@ class FrameRenderer {
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
   std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
   std::vector<float> row_gains_;  // per image row: propagation loss (and TVG without speckle); empty: none
+  // The beams' azimuth pattern on the intensity (empty: none, or the speckle
+  // model applies it to its complex field).
+  AzimuthKernel azimuth_;
 };
 
 }  // namespace sonar

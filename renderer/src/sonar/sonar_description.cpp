@@ -55,6 +55,8 @@ constexpr std::array<EnumName<ElevationScheme>, 3> kElevationSchemes{
      {ElevationScheme::Footprint, "footprint"}}};
 constexpr std::array<EnumName<BeamPattern>, 2> kBeamPatterns{
     {{BeamPattern::Uniform, "uniform"}, {BeamPattern::Sinc, "sinc"}}};
+constexpr std::array<EnumName<AzimuthPattern>, 3> kAzimuthPatterns{
+    {{AzimuthPattern::None, "none"}, {AzimuthPattern::Sinc2, "sinc2"}, {AzimuthPattern::Hann, "hann"}}};
 constexpr std::array<EnumName<TextureFilter>, 2> kTextureFilters{
     {{TextureFilter::Footprint, "footprint"}, {TextureFilter::Point, "point"}}};
 constexpr std::array<EnumName<NoiseModel>, 3> kNoiseModels{
@@ -244,6 +246,7 @@ void read_noise(ObjectReader& r, NoiseParams& n) {
   r.real("scatterer_spacing_m", n.scatterer_spacing_m);
   r.real("receiver_noise", n.receiver_noise);
   r.real("looks", n.looks);
+  r.real("frame_correlation", n.frame_correlation);
 }
 
 void read_propagation(ObjectReader& r, PropagationParams& p) {
@@ -319,7 +322,7 @@ bool operator==(const NoiseParams& a, const NoiseParams& b) {
          a.rayleigh_offset == b.rayleigh_offset && a.rayleigh_mode == b.rayleigh_mode && a.combine == b.combine &&
          a.range_resolution_m == b.range_resolution_m && a.beam_width_deg == b.beam_width_deg &&
          a.scatterer_spacing_m == b.scatterer_spacing_m && a.receiver_noise == b.receiver_noise &&
-         a.looks == b.looks;
+         a.looks == b.looks && a.frame_correlation == b.frame_correlation;
 }
 bool operator!=(const NoiseParams& a, const NoiseParams& b) { return !(a == b); }
 
@@ -342,7 +345,9 @@ bool operator==(const SonarDescription& a, const SonarDescription& b) {
          a.gamma == b.gamma &&
          a.elevation_scheme == b.elevation_scheme && a.edge_subdivisions == b.edge_subdivisions &&
          a.beam_pattern == b.beam_pattern &&
-         a.elevation_beam_width_deg == b.elevation_beam_width_deg && a.texture_filter == b.texture_filter && a.noise == b.noise &&
+         a.elevation_beam_width_deg == b.elevation_beam_width_deg && a.azimuth_pattern == b.azimuth_pattern &&
+         a.azimuth_beam_width_deg == b.azimuth_beam_width_deg &&
+         a.azimuth_sidelobe_floor_db == b.azimuth_sidelobe_floor_db && a.texture_filter == b.texture_filter && a.noise == b.noise &&
          a.propagation == b.propagation && a.tvg == b.tvg && a.seed == b.seed;
 }
 bool operator!=(const SonarDescription& a, const SonarDescription& b) { return !(a == b); }
@@ -426,6 +431,14 @@ void validate(const SonarDescription& d, const std::string& source) {
   check_finite(source, "elevation_beam_width_deg", d.elevation_beam_width_deg);
   if (!(d.elevation_beam_width_deg >= 0.0 && d.elevation_beam_width_deg <= 180.0))
     fail(source, "elevation_beam_width_deg", "must be >= 0 and <= 180, got " + number_text(d.elevation_beam_width_deg));
+  check_enum(source, "azimuth_pattern", d.azimuth_pattern, kAzimuthPatterns);
+  check_finite(source, "azimuth_beam_width_deg", d.azimuth_beam_width_deg);
+  if (!(d.azimuth_beam_width_deg >= 0.0 && d.azimuth_beam_width_deg <= 180.0))
+    fail(source, "azimuth_beam_width_deg", "must be >= 0 and <= 180, got " + number_text(d.azimuth_beam_width_deg));
+  check_finite(source, "azimuth_sidelobe_floor_db", d.azimuth_sidelobe_floor_db);
+  if (!(d.azimuth_sidelobe_floor_db >= 3.0 && d.azimuth_sidelobe_floor_db <= 60.0))
+    fail(source, "azimuth_sidelobe_floor_db",
+         "must be >= 3 and <= 60, got " + number_text(d.azimuth_sidelobe_floor_db));
   check_enum(source, "texture_filter", d.texture_filter, kTextureFilters);
 
   const NoiseParams& n = d.noise;
@@ -458,6 +471,16 @@ void validate(const SonarDescription& d, const std::string& source) {
   check_finite(source, "noise.looks", n.looks);
   if (!(n.looks >= 1.0 && n.looks <= 64.0))
     fail(source, "noise.looks", "must be >= 1 and <= 64, got " + number_text(n.looks));
+  check_finite(source, "noise.frame_correlation", n.frame_correlation);
+  if (!(n.frame_correlation >= 0.0 && n.frame_correlation <= 1.0))
+    fail(source, "noise.frame_correlation", "must be >= 0 and <= 1, got " + number_text(n.frame_correlation));
+  // With an azimuth pattern the speckle's point-spread function across the
+  // beams is that pattern's (its amplitude): a second width would count the
+  // beam twice.
+  if (n.model == NoiseModel::Speckle && d.azimuth_pattern != AzimuthPattern::None && n.beam_width_deg > 0.0)
+    fail(source, "noise.beam_width_deg",
+         "must be 0 with an azimuth_pattern (the pattern is the speckle's point-spread function across beams), got " +
+             number_text(n.beam_width_deg));
 
   // Bounds that keep the gains finite in float over any window and the
   // absorption formula within the waters it was fitted to.
@@ -511,6 +534,9 @@ SonarDescription parse_sonar_description(const nlohmann::json& j, const std::str
   r.integer("edge_subdivisions", d.edge_subdivisions, kEdgeSubdivisionsLimits);
   r.choice("beam_pattern", d.beam_pattern, kBeamPatterns);
   r.real("elevation_beam_width_deg", d.elevation_beam_width_deg);
+  r.choice("azimuth_pattern", d.azimuth_pattern, kAzimuthPatterns);
+  r.real("azimuth_beam_width_deg", d.azimuth_beam_width_deg);
+  r.real("azimuth_sidelobe_floor_db", d.azimuth_sidelobe_floor_db);
   r.choice("texture_filter", d.texture_filter, kTextureFilters);
   if (const json* noise = r.object("noise")) {
     ObjectReader rn(*noise, "noise.", source_name);
@@ -571,6 +597,9 @@ nlohmann::json to_json(const SonarDescription& d) {
       {"edge_subdivisions", d.edge_subdivisions},
       {"beam_pattern", name_of(kBeamPatterns, d.beam_pattern)},
       {"elevation_beam_width_deg", d.elevation_beam_width_deg},
+      {"azimuth_pattern", name_of(kAzimuthPatterns, d.azimuth_pattern)},
+      {"azimuth_beam_width_deg", d.azimuth_beam_width_deg},
+      {"azimuth_sidelobe_floor_db", d.azimuth_sidelobe_floor_db},
       {"texture_filter", name_of(kTextureFilters, d.texture_filter)},
       {"noise",
        {{"model", name_of(kNoiseModels, n.model)},
@@ -583,7 +612,8 @@ nlohmann::json to_json(const SonarDescription& d) {
         {"beam_width_deg", n.beam_width_deg},
         {"scatterer_spacing_m", n.scatterer_spacing_m},
         {"receiver_noise", n.receiver_noise},
-        {"looks", n.looks}}},
+        {"looks", n.looks},
+        {"frame_correlation", n.frame_correlation}}},
       {"propagation",
        {{"spreading_exponent", d.propagation.spreading_exponent},
         {"absorption_db_per_m", d.propagation.absorption_db_per_m},

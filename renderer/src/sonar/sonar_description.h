@@ -23,6 +23,14 @@ enum class ElevationScheme {
 
 enum class BeamPattern { Uniform /* S(phi) = 1, the paper */, Sinc /* S = sinc^2 of the elevation angle scaled to the -3 dB width */ };
 
+// The beams' pattern in azimuth (imaging/azimuth_pattern.h): how a beam
+// answers an echo at another bearing than its own.
+enum class AzimuthPattern {
+  None,   // each beam sees its own column alone (the paper)
+  Sinc2,  // a uniform line array: B = sinc^2, first side lobe -13.3 dB
+  Hann,   // a Hann-tapered array: wider main lobe (1.63 x), first side lobe -31.5 dB
+};
+
 // How a textured material's reflectivity is looked up (paper II.A reads the
 // texture's red channel at each hit).
 enum class TextureFilter {
@@ -53,6 +61,13 @@ struct NoiseParams {
   double beam_width_deg = 0.0;
   double scatterer_spacing_m = 0.0;
   double receiver_noise = 0.0;
+  // The water column's frame-to-frame correlation, 0..1 (0: every frame
+  // draws it anew). Each frame's water-column noise is a frozen part per
+  // pixel (seed, pixel) plus a fresh part per frame (seed, frame, pixel),
+  // mixed so that its distribution is unchanged and two frames correlate by
+  // this value: the paper model's Gaussian values, the speckle model's
+  // receiver-noise power.
+  double frame_correlation = 0.0;
   // Looks: the number of independent scatterer fields (each with its own
   // receiver noise, through the same point-spread function) whose powers
   // are averaged, as a sonar averaging incoherent looks does: the echo
@@ -127,6 +142,13 @@ struct SonarDescription {
   // points at its edges). A sonar whose beam is narrower than the fan the
   // rays cover sees the seabed brightest where the beam's axis meets it.
   double elevation_beam_width_deg = 0.0;
+  // The beams' azimuth pattern (imaging/azimuth_pattern.h): its shape, its
+  // full width at half power (degrees, 0..180; 0 = the mean beam spacing
+  // A / Nb), and the level below which its taps are dropped (dB under the
+  // peak, 3..60).
+  AzimuthPattern azimuth_pattern = AzimuthPattern::None;
+  double azimuth_beam_width_deg = 0.0;
+  double azimuth_sidelobe_floor_db = 40.0;
   TextureFilter texture_filter = TextureFilter::Footprint;
   NoiseParams noise;
   PropagationParams propagation;

@@ -168,6 +168,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"noise": {"receiver_noise": -3}})", "noise.receiver_noise", "must be >= 0, got -3"},
         BadField{R"({"noise": {"combine": "sum"}})", "noise.combine", "must be one of add, multiply"},
         BadField{R"({"noise": {"looks": 0.5}})", "noise.looks", "must be >= 1 and <= 64, got 0.5"},
+        BadField{R"({"noise": {"frame_correlation": 1.5}})", "noise.frame_correlation", "must be >= 0 and <= 1, got 1.5"},
+        BadField{R"({"azimuth_pattern": "sinc"})", "azimuth_pattern", "must be one of none, sinc2, hann"},
+        BadField{R"({"azimuth_beam_width_deg": -1})", "azimuth_beam_width_deg", "must be >= 0 and <= 180, got -1"},
+        BadField{R"({"azimuth_sidelobe_floor_db": 80})", "azimuth_sidelobe_floor_db", "must be >= 3 and <= 60, got 80"},
+        BadField{R"({"azimuth_pattern": "sinc2", "noise": {"model": "speckle", "beam_width_deg": 0.5}})",
+                 "noise.beam_width_deg", "must be 0 with an azimuth_pattern"},
         BadField{R"({"propagation": 2})", "propagation", "must be an object"},
         BadField{R"({"propagation": {"spreading_exponent": -1}})", "propagation.spreading_exponent",
                  "must be >= 0 and <= 4, got -1"},
@@ -247,6 +253,9 @@ SonarDescription unusual_description() {
   d.elevation_scheme = ElevationScheme::Stratified;
   d.beam_pattern = BeamPattern::Sinc;
   d.elevation_beam_width_deg = 7.25;
+  d.azimuth_pattern = AzimuthPattern::Hann;
+  d.azimuth_beam_width_deg = 0.3 + 1.0 / 7.0;
+  d.azimuth_sidelobe_floor_db = 33.3;
   d.texture_filter = TextureFilter::Point;
   d.noise.model = NoiseModel::None;
   d.noise.gaussian_mean = -2.0 / 7.0;
@@ -259,6 +268,7 @@ SonarDescription unusual_description() {
   d.noise.scatterer_spacing_m = 3e-3;
   d.noise.receiver_noise = 2.0 / 3.0;
   d.noise.looks = 1.0 + 1.0 / 3.0;
+  d.noise.frame_correlation = 0.3;
   d.propagation.spreading_exponent = 1.5;
   d.propagation.frequency_khz = 1.0 / 3.0;
   d.propagation.temperature_c = 4.25;
@@ -284,16 +294,18 @@ TEST(SonarDescription, ToJsonWritesEveryField) {
   const json j = to_json(SonarDescription{});
   for (const char* key : {"name", "description", "source", "azimuth_aperture_deg", "elevation_aperture_deg", "beams", "beam_bearings_deg",
                           "rays_per_beam", "azimuth_samples", "range_bins", "range_min_m", "range_max_m", "intensity",
-                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "elevation_beam_width_deg", "texture_filter", "noise", "propagation", "tvg", "seed"})
+                          "elevation_scheme", "edge_subdivisions", "beam_pattern", "elevation_beam_width_deg", "azimuth_pattern", "azimuth_beam_width_deg",
+                          "azimuth_sidelobe_floor_db", "texture_filter", "noise", "propagation", "tvg", "seed"})
     EXPECT_TRUE(j.contains(key)) << key;
-  EXPECT_EQ(j.size(), 22u);
+  EXPECT_EQ(j.size(), 25u);
+  EXPECT_EQ(j["azimuth_pattern"], "none");
   EXPECT_EQ(j["beam_bearings_deg"], json::array());
   EXPECT_EQ(j["texture_filter"], "footprint");
   EXPECT_EQ(j["intensity"], (json{{"mode", "paper"}, {"gain", 1.0}, {"max", 255.0}, {"gamma", 1.0}}));
   EXPECT_EQ(j["noise"], (json{{"model", "paper"}, {"gaussian_mean", 35.0}, {"gaussian_std", 8.0},
                               {"rayleigh_offset", 50.0}, {"rayleigh_mode", 70.0}, {"combine", "add"},
                               {"range_resolution_m", 0.0}, {"beam_width_deg", 0.0}, {"scatterer_spacing_m", 0.0},
-                              {"receiver_noise", 0.0}, {"looks", 1.0}}));
+                              {"receiver_noise", 0.0}, {"looks", 1.0}, {"frame_correlation", 0.0}}));
   EXPECT_EQ(j["propagation"], (json{{"spreading_exponent", 0.0}, {"absorption_db_per_m", 0.0}, {"frequency_khz", 0.0},
                                     {"temperature_c", 10.0}, {"salinity_ppt", 35.0}, {"depth_m", 10.0}, {"ph", 8.0}}));
   EXPECT_EQ(j["tvg"], (json{{"spreading_db_per_decade", 0.0}, {"absorption_db_per_m", 0.0}}));
