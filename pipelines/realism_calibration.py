@@ -34,7 +34,8 @@ ALTITUDE_M, TILT_DEG = 0.242, 14.0
 REST_FRAMES = 3
 MOVES_M = (0.0005, 0.001, 0.002, 0.004, 0.008)      # forward steps after the frames at rest
 TARGETS = {("seabed", "std_over_mean"): (0.523, 0.05), ("seabed", "rho_range"): (0.68, 0.1),
-           ("seabed", "rho_beam"): (0.85, 0.1), ("water", "std_over_mean"): (0.45, 0.1)}
+           ("seabed", "rho_beam"): (0.85, 0.1), ("water", "std_over_mean"): (0.45, 0.1),
+           ("water", "rho_frames"): (0.50, 0.1)}
 
 
 def plane_gltf(size=20.0, reflectivity=0.5):
