@@ -36,6 +36,47 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void draw_bl
   }
 }
 
+// The constants of a frame's noise, per pixel.
+struct PixelNoise {
+  float top, to_byte;
+  bool noisy, add;  // noisy: the paper's noise (else none: clamp and encode)
+  float mean, std_dev, offset, sigma, mode, per_mode;
+  float frozen_std = 0.0f, fresh_std = 0.0f;  // noise.frame_correlation
+};
+
+// Water column or shadow: Gaussian (Box-Muller; with a frozen part, the fresh
+// and the frozen draws mixed); an echo: the Rayleigh model. kMasked: a pixel
+// whose own column had no echo keeps the Gaussian, plus what leaked into it.
+// The block's arrays never overlap (restrict: the loop vectorises without
+// run-time overlap checks); the scalars are copied into locals, which the
+// byte stores cannot alias.
+template <bool kNoisy, bool kFrozen, bool kMasked>
+void noise_pixels(const PixelNoise& q, std::size_t count, const float* __restrict in,
+                  const float* __restrict radius, const float* __restrict cosine, const float* __restrict frozen,
+                  const std::uint8_t* __restrict empty, float* __restrict values, std::uint8_t* __restrict pixels) {
+  const float top = q.top, to_byte = q.to_byte, mean = q.mean, std_dev = q.std_dev, offset = q.offset;
+  const float sigma = q.sigma, mode = q.mode, per_mode = q.per_mode, frozen_std = q.frozen_std, fresh_std = q.fresh_std;
+  const bool add = q.add;
+  for (std::size_t k = 0; k < count; ++k) {
+    float v = in[k];
+    // +inf saturates; NaN cannot be told apart from empty.
+    if (!(v - v == 0.0f)) v = v > 0.0f ? top : 0.0f;
+    if (kNoisy) {
+      const float r = radius[k];
+      const float gauss = kFrozen ? mean + fresh_std * (r * cosine[k]) + frozen_std * frozen[k]
+                                  : mean + std_dev * (r * cosine[k]);
+      const float echo = add ? v + offset + sigma * r : (mode > 0.0f ? v * ((offset + sigma * r) * per_mode) : v);
+      if (kMasked)
+        v = empty[k] ? gauss + v : echo;
+      else
+        v = v == 0.0f ? gauss : echo;
+    }
+    v = std::min(std::max(v, 0.0f), top);
+    values[k] = v;
+    pixels[k] = static_cast<std::uint8_t>(v * to_byte + 0.5f);  // v >= 0: round half up
+  }
+}
+
 }  // namespace
 
 void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std::int64_t frame,
@@ -48,16 +89,19 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   out.values.resize(n);
   out.pixels.resize(n);
 
-  const float top = static_cast<float>(d.max_intensity);
-  const float to_byte = static_cast<float>(255.0 / d.max_intensity);
   const NoiseParams& p = d.noise;
-  const bool noisy = p.model == NoiseModel::Paper;
-  const bool add = p.combine == NoiseCombine::Add;
-  const float mean = static_cast<float>(p.gaussian_mean), std_dev = static_cast<float>(p.gaussian_std);
-  const float offset = static_cast<float>(p.rayleigh_offset);
-  const float sigma = static_cast<float>(std::max(0.0, p.rayleigh_mode - p.rayleigh_offset));
-  const float mode = offset + sigma;
-  const float per_mode = mode > 0.0f ? 1.0f / mode : 0.0f;
+  PixelNoise q;
+  q.top = static_cast<float>(d.max_intensity);
+  q.to_byte = static_cast<float>(255.0 / d.max_intensity);
+  q.noisy = p.model == NoiseModel::Paper;
+  q.add = p.combine == NoiseCombine::Add;
+  q.mean = static_cast<float>(p.gaussian_mean);
+  q.std_dev = static_cast<float>(p.gaussian_std);
+  q.offset = static_cast<float>(p.rayleigh_offset);
+  q.sigma = static_cast<float>(std::max(0.0, p.rayleigh_mode - p.rayleigh_offset));
+  q.mode = q.offset + q.sigma;
+  q.per_mode = q.mode > 0.0f ? 1.0f / q.mode : 0.0f;
+  const bool noisy = q.noisy;
   const std::uint64_t key = mix(mix(d.seed) ^ static_cast<std::uint64_t>(frame));
 
   // The water column's frozen part (seed, pixel) and fresh part (seed,
@@ -65,7 +109,8 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   // and correlates by c between frames. c = 0: the fresh draw alone.
   const float c = static_cast<float>(p.frame_correlation);
   const bool frozen = noisy && c > 0.0f;
-  const float frozen_std = std_dev * std::sqrt(c), fresh_std = std_dev * std::sqrt(1.0f - c);
+  q.frozen_std = q.std_dev * std::sqrt(c);
+  q.fresh_std = q.std_dev * std::sqrt(1.0f - c);
   const std::uint64_t frozen_key = mix(mix(d.seed ^ kFrozenSalt));
 
   alignas(64) float radius[kBlock], cosine[kBlock], frozen_radius[kBlock], frozen_cosine[kBlock];
@@ -77,24 +122,20 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
       for (std::size_t k = 0; k < count; ++k) frozen_cosine[k] *= frozen_radius[k];
     }
     const float* in = intensity.values.data() + first;
+    const std::uint8_t* empty = no_echo ? no_echo->data() + first : nullptr;
     float* values = out.values.data() + first;
     std::uint8_t* pixels = out.pixels.data() + first;
-    const std::uint8_t* empty = no_echo ? no_echo->data() + first : nullptr;
-    for (std::size_t k = 0; k < count; ++k) {
-      float v = in[k];
-      // +inf saturates; NaN cannot be told apart from empty.
-      if (!(v - v == 0.0f)) v = v > 0.0f ? top : 0.0f;
-      if (noisy) {
-        const float r = radius[k];
-        const float gauss = frozen ? mean + fresh_std * (r * cosine[k]) + frozen_std * frozen_cosine[k]
-                                   : mean + std_dev * (r * cosine[k]);  // water column or shadow: Box-Muller
-        const float echo = add ? v + offset + sigma * r : (mode > 0.0f ? v * ((offset + sigma * r) * per_mode) : v);
-        v = empty ? (empty[k] ? gauss + v : echo) : v == 0.0f ? gauss : echo;
-      }
-      v = std::min(std::max(v, 0.0f), top);
-      values[k] = v;
-      pixels[k] = static_cast<std::uint8_t>(v * to_byte + 0.5f);  // v >= 0: round half up
-    }
+    // One loop per case, each as plain as the paper's own noise's.
+    if (!noisy)
+      noise_pixels<false, false, false>(q, count, in, radius, cosine, frozen_cosine, empty, values, pixels);
+    else if (frozen && empty)
+      noise_pixels<true, true, true>(q, count, in, radius, cosine, frozen_cosine, empty, values, pixels);
+    else if (frozen)
+      noise_pixels<true, true, false>(q, count, in, radius, cosine, frozen_cosine, empty, values, pixels);
+    else if (empty)
+      noise_pixels<true, false, true>(q, count, in, radius, cosine, frozen_cosine, empty, values, pixels);
+    else
+      noise_pixels<true, false, false>(q, count, in, radius, cosine, frozen_cosine, empty, values, pixels);
   }
   if (d.gamma != 1.0) encode_pixels(d, out);
 }
