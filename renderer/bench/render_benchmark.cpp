@@ -18,7 +18,11 @@
 //            paper's noise (frozen speckle of 1.5 looks, imaging/speckle.h;
 //            spherical spreading, Francois-Garrison absorption at the
 //            DIDSON's 1.8 MHz and the TVG that undoes them,
-//            imaging/propagation.h), timed beside Default to give their cost.
+//            imaging/propagation.h), timed beside Default to give their cost;
+//   Beams:   didson300 with the sinc^2 azimuth pattern at its 0.3 deg beam
+//            width (imaging/azimuth_pattern.h) and the water column
+//            correlating 0.5 between frames; RealismBeams: both (the
+//            pattern then acts on the speckle's complex field).
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -72,14 +76,24 @@ void frames_per_second(benchmark::State& state) {
       static_cast<double>(inputs().trajectory.poses.size()) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
-// A preset id, or "realism:<id>": the preset with the physically based models.
+// A preset id, or "<models>:<id>": the preset with models added, <models>
+// one or both of "realism" (the physically based noise and propagation) and
+// "beams" (the sinc^2 azimuth pattern at the preset's beam width and a water
+// column correlating 0.5 between frames), joined by "+".
 sonar::SonarDescription bench_sonar(const std::string& name) {
-  const std::string prefix = "realism:";
-  if (name.compare(0, prefix.size(), prefix) != 0) return sonar::resolve_sonar(name);
-  sonar::SonarDescription d = sonar::resolve_sonar(name.substr(prefix.size()));
+  const std::size_t colon = name.find(':');
+  if (colon == std::string::npos) return sonar::resolve_sonar(name);
+  const std::string models = name.substr(0, colon);
+  sonar::SonarDescription d = sonar::resolve_sonar(name.substr(colon + 1));
+  const bool beams = models.find("beams") != std::string::npos;
+  if (beams) {
+    d.azimuth_pattern = sonar::AzimuthPattern::Sinc2;
+    d.noise.frame_correlation = 0.5;
+  }
+  if (models.find("realism") == std::string::npos) return d;
   d.noise.model = sonar::NoiseModel::Speckle;
   d.noise.range_resolution_m = 3.0 * (d.range_max_m - d.range_min_m) / d.range_bins;
-  d.noise.beam_width_deg = 2.0 * d.azimuth_aperture_deg / d.beams;
+  d.noise.beam_width_deg = beams ? 0.0 : 2.0 * d.azimuth_aperture_deg / d.beams;  // the pattern is the beams' PSF
   d.noise.receiver_noise = 4.0;
   d.noise.looks = 1.5;
   d.propagation.spreading_exponent = 2.0;
@@ -240,6 +254,11 @@ BENCHMARK_CAPTURE(BM_Renderer, Paper, "didson300_paper")->Unit(benchmark::kMilli
 BENCHMARK_CAPTURE(BM_BareEmbree, Default, "didson300", true)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Default, "didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_Renderer, Realism, "realism:didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Renderer, Beams, "beams:didson300")->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Renderer, RealismBeams, "realism+beams:didson300")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_BareEmbree, PaperOneRayAtATime, "didson300_paper", false)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
@@ -260,6 +279,7 @@ BENCHMARK_CAPTURE(BM_Stage, Default_FormImageTruth, "didson300", Stage::FormImag
 BENCHMARK_CAPTURE(BM_Stage, Default_Noise, "didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Default_WritePng, "didson300", Stage::WritePng)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Stage, Realism_Noise, "realism:didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Stage, RealismBeams_Noise, "realism+beams:didson300", Stage::Noise)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
@@ -285,10 +305,12 @@ int main(int argc, char** argv) {
                   r->second, b->second, r->second / b->second, std::thread::hardware_concurrency());
   }
   const auto d = reporter.rates.find("BM_Renderer/Default");
-  const auto m = reporter.rates.find("BM_Renderer/Realism");
-  if (d != reporter.rates.end() && m != reporter.rates.end() && m->second > 0)
-    std::printf("Realism  renderer %.1f frames/s, Default %.1f frames/s: the physical models add %.1f %% to a frame\n",
-                m->second, d->second, 100.0 * (d->second / m->second - 1.0));
+  for (const char* sonar : {"Realism", "Beams", "RealismBeams"}) {
+    const auto m = reporter.rates.find(std::string("BM_Renderer/") + sonar);
+    if (d != reporter.rates.end() && m != reporter.rates.end() && m->second > 0)
+      std::printf("%-8s renderer %.1f frames/s, Default %.1f frames/s: its models add %.1f %% to a frame\n", sonar,
+                  m->second, d->second, 100.0 * (d->second / m->second - 1.0));
+  }
   const auto r = reporter.rates.find("BM_Renderer/Paper");
   const auto s = reporter.rates.find("BM_BareEmbree/PaperOneRayAtATime");
   if (r != reporter.rates.end() && s != reporter.rates.end() && s->second > 0)
