@@ -114,11 +114,15 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   const std::uint64_t pattern_term = rays * (sizeof(Imath::V3f) + 4 * sizeof(float));
   const std::uint64_t fan_taps = fan_pixels * 24;
   const std::uint64_t caster_term = triangles * 112;
+  // The azimuth pattern's kernel (power and amplitude taps, shared) and its
+  // per-thread row and no-echo mask.
+  const std::uint64_t azimuth_term = std::uint64_t(azimuth_kernel_taps_bound(d)) * 8;
+  const std::uint64_t azimuth_thread_term = d.azimuth_pattern != AzimuthPattern::None ? pixels + 4 * d.beams : 0;
 
   MemoryEstimate e;
   e.threads = std::max(1, threads);
-  e.per_thread = ray_term + image_term + fan_term + exr_term;
-  e.bytes = e.per_thread * e.threads + pattern_term + fan_taps + caster_term;
+  e.per_thread = ray_term + image_term + fan_term + exr_term + azimuth_thread_term;
+  e.bytes = e.per_thread * e.threads + pattern_term + fan_taps + caster_term + azimuth_term;
   const std::uint64_t rays_total = ray_term * e.threads + pattern_term;
   const std::uint64_t image_total = image_term * e.threads;
   const std::uint64_t fan_total = fan_term * e.threads + fan_taps;

@@ -41,6 +41,8 @@ constexpr std::int64_t kMaxRaysPerFrame = std::int64_t(1) << 28;
 // The image (range_bins x beams) bounds the per-frame images: sums (double),
 // intensity and final values (float), pixels: ~17 bytes a pixel.
 constexpr std::int64_t kMaxPixelsPerFrame = std::int64_t(1) << 28;
+// The azimuth pattern's kernel: power and amplitude taps, 8 bytes a tap -> 256 MiB.
+constexpr std::int64_t kMaxAzimuthKernelTaps = std::int64_t(1) << 25;
 
 template <class E>
 struct EnumName {
@@ -317,6 +319,22 @@ json::parser_callback_t repeated_key_check(const std::string& path) {
 
 }  // namespace
 
+std::int64_t azimuth_kernel_taps_bound(const SonarDescription& d) {
+  if (d.azimuth_pattern == AzimuthPattern::None) return 0;
+  constexpr double kPi = 3.14159265358979323846;
+  // Past the main lobe |A| < 1 / (pi |u|); half power at u = 0.4429 (sinc2), 0.7203 (hann).
+  const double half = d.azimuth_pattern == AzimuthPattern::Hann ? 0.7202 : 0.4429;
+  const double u_max = std::max(2.0, 1.0 / (kPi * std::pow(10.0, -d.azimuth_sidelobe_floor_db / 20.0)));
+  const double width = d.azimuth_beam_width_deg > 0.0 ? d.azimuth_beam_width_deg : d.azimuth_aperture_deg / d.beams;
+  double finest = d.azimuth_aperture_deg / d.beams;
+  for (std::size_t i = 1; i < d.beam_bearings_deg.size(); ++i)
+    finest = std::min(finest, d.beam_bearings_deg[i] - d.beam_bearings_deg[i - 1]);
+  const double reach_beams = u_max * 0.5 * width / half / finest;
+  const std::int64_t radius =
+      reach_beams >= d.beams ? d.beams - 1 : std::min<std::int64_t>(d.beams - 1, std::int64_t(std::ceil(reach_beams)));
+  return (2 * radius + 1) * std::int64_t(d.beams);
+}
+
 bool operator==(const NoiseParams& a, const NoiseParams& b) {
   return a.model == b.model && a.gaussian_mean == b.gaussian_mean && a.gaussian_std == b.gaussian_std &&
          a.rayleigh_offset == b.rayleigh_offset && a.rayleigh_mode == b.rayleigh_mode && a.combine == b.combine &&
@@ -439,6 +457,12 @@ void validate(const SonarDescription& d, const std::string& source) {
   if (!(d.azimuth_sidelobe_floor_db >= 3.0 && d.azimuth_sidelobe_floor_db <= 60.0))
     fail(source, "azimuth_sidelobe_floor_db",
          "must be >= 3 and <= 60, got " + number_text(d.azimuth_sidelobe_floor_db));
+  const std::int64_t taps = azimuth_kernel_taps_bound(d);
+  if (taps > kMaxAzimuthKernelTaps)
+    fail(source, "azimuth_beam_width_deg",
+         "the azimuth pattern's cross-beam kernel would hold up to " + std::to_string(taps) +
+             " taps ((2 x reach + 1) x beams), more than the limit of " + std::to_string(kMaxAzimuthKernelTaps) +
+             " (narrow the beam or lower azimuth_sidelobe_floor_db)");
   check_enum(source, "texture_filter", d.texture_filter, kTextureFilters);
 
   const NoiseParams& n = d.noise;

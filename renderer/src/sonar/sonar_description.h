@@ -190,6 +190,12 @@ std::vector<std::string> list_presets();                 // ids, sorted
 std::string preset_directory();
 SonarDescription resolve_sonar(const std::string& name_or_path);
 
+// An upper bound on the taps of the azimuth pattern's cross-beam kernel,
+// (2 R + 1) x beams (imaging/azimuth_pattern.h), from the farthest offset a
+// kept tap can have over the finest beam spacing; 0 without a pattern. At
+// most 2^25 (validate).
+std::int64_t azimuth_kernel_taps_bound(const SonarDescription& d);
+
 // Validate a description built in code (the same checks as parsing).
 void validate(const SonarDescription& d, const std::string& source_name);
 

@@ -171,6 +171,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadField{R"({"noise": {"frame_correlation": 1.5}})", "noise.frame_correlation", "must be >= 0 and <= 1, got 1.5"},
         BadField{R"({"azimuth_pattern": "sinc"})", "azimuth_pattern", "must be one of none, sinc2, hann"},
         BadField{R"({"azimuth_beam_width_deg": -1})", "azimuth_beam_width_deg", "must be >= 0 and <= 180, got -1"},
+        BadField{R"({"azimuth_pattern": "sinc2", "beams": 8192, "azimuth_aperture_deg": 120, "azimuth_beam_width_deg": 20})",
+                 "azimuth_beam_width_deg", "the azimuth pattern's cross-beam kernel would hold up to 134209536 taps"},
         BadField{R"({"azimuth_sidelobe_floor_db": 80})", "azimuth_sidelobe_floor_db", "must be >= 3 and <= 60, got 80"},
         BadField{R"({"azimuth_pattern": "sinc2", "noise": {"model": "speckle", "beam_width_deg": 0.5}})",
                  "noise.beam_width_deg", "must be 0 with an azimuth_pattern"},
