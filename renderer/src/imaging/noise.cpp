@@ -39,7 +39,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void draw_bl
 // The constants of a frame's noise, per pixel.
 struct PixelNoise {
   float top, to_byte;
-  bool noisy, add;  // noisy: the paper's noise (else none: clamp and encode)
+  bool add;
   float mean, std_dev, offset, sigma, mode, per_mode;
   float frozen_std = 0.0f, fresh_std = 0.0f;  // noise.frame_correlation
 };
@@ -93,7 +93,6 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   PixelNoise q;
   q.top = static_cast<float>(d.max_intensity);
   q.to_byte = static_cast<float>(255.0 / d.max_intensity);
-  q.noisy = p.model == NoiseModel::Paper;
   q.add = p.combine == NoiseCombine::Add;
   q.mean = static_cast<float>(p.gaussian_mean);
   q.std_dev = static_cast<float>(p.gaussian_std);
@@ -101,7 +100,7 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   q.sigma = static_cast<float>(std::max(0.0, p.rayleigh_mode - p.rayleigh_offset));
   q.mode = q.offset + q.sigma;
   q.per_mode = q.mode > 0.0f ? 1.0f / q.mode : 0.0f;
-  const bool noisy = q.noisy;
+  const bool noisy = p.model == NoiseModel::Paper;  // else none: clamp and encode
   const std::uint64_t key = mix(mix(d.seed) ^ static_cast<std::uint64_t>(frame));
 
   // The water column's frozen part (seed, pixel) and fresh part (seed,

@@ -2,7 +2,6 @@
 
 #include <cstdio>
 
-
 namespace sonar {
 
 FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs) {
