@@ -106,50 +106,127 @@ struct Rotation {
 
 namespace {
 
-// The field of the cell holding `world`, with key = mix(seed ^ salt) and the
-// lattice's inverse spacing: the cell's node, its coordinates as a wrapping
-// linear combination (odd multipliers), finalised by the mix.
-inline std::complex<float> field_of_cell(std::uint64_t key, const Imath::V3d& world, double per_spacing) {
+// The cell holding `world` as a hash term, with the lattice's inverse
+// spacing: its node's coordinates as a wrapping linear combination (odd
+// multipliers). The cell's field is unit_gaussian(mix(key + term)), key =
+// mix(seed ^ salt): the term is the same for every look.
+inline std::uint64_t cell_term(const Imath::V3d& world, double per_spacing) {
   constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
-  const auto node = [per_spacing](double v) {
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * per_spacing)));
+  const auto node = [per_spacing](double v) {  // floor(v / spacing), without a branch
+    const double s = v * per_spacing;
+    const std::int64_t t = static_cast<std::int64_t>(s);  // towards 0: one above the floor for s < 0 not whole
+    return static_cast<std::uint64_t>(t - static_cast<std::int64_t>(s < static_cast<double>(t)));
   };
-  return unit_gaussian(noise_math::mix(key + node(world.x) * kX + node(world.y) * kY + node(world.z) * kZ));
+  return node(world.x) * kX + node(world.y) * kY + node(world.z) * kZ;
 }
 
-// The point-spread function on one look's real and imaginary planes: along
-// range (rows) from in_* into mid_*, then across beams (columns, tap o of
-// beam c at beam_taps[o + kb][c]) back into in_*. Whole rows at a time:
-// contiguous float loops, cloned for AVX-512 and AVX2 (the same bits in
-// every clone: no fused multiply-adds, see CMakeLists.txt).
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_spread(
-    int rows, int cols, const float* range_taps, int kr, const float* beam_taps, int kb, float* re, float* im,
-    float* mid_re, float* mid_im) {
-  for (int r = 0; r < rows; ++r) {
-    const std::size_t row = static_cast<std::size_t>(r) * cols;
-    float* out_re = mid_re + row;
-    float* out_im = mid_im + row;
-    for (int c = 0; c < cols; ++c) out_re[c] = 0.0f, out_im[c] = 0.0f;
-    for (int k = std::max(-kr, -r); k <= std::min(kr, rows - 1 - r); ++k) {
-      const float h = range_taps[k + kr];
-      const float* in_re = re + row + static_cast<std::ptrdiff_t>(k) * cols;
-      const float* in_im = im + row + static_cast<std::ptrdiff_t>(k) * cols;
-      for (int c = 0; c < cols; ++c) out_re[c] += h * in_re[c];
-      for (int c = 0; c < cols; ++c) out_im[c] += h * in_im[c];
+inline std::complex<float> field_of_cell(std::uint64_t key, std::uint64_t term) {
+  return unit_gaussian(noise_math::mix(key + term));
+}
+
+// The receiver noise of n pixels: amplitude times a unit Gaussian (key,
+// pixel), plus the frozen part when given, into its planes. The table
+// lookups are gathers: cloned for AVX-512 and AVX2 (the same bits in every
+// clone, see CMakeLists.txt).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void receiver_noise(
+    std::uint64_t key, std::size_t n, float amplitude, const float* __restrict frozen_re,
+    const float* __restrict frozen_im, float* __restrict re, float* __restrict im) {
+  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+  if (frozen_re)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t k = static_cast<std::uint32_t>(noise_math::mix(key + i) >> 52);
+      re[i] = amplitude * table[2 * k] + frozen_re[i];
+      im[i] = amplitude * table[2 * k + 1] + frozen_im[i];
+    }
+  else
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t k = static_cast<std::uint32_t>(noise_math::mix(key + i) >> 52);
+      re[i] = amplitude * table[2 * k];
+      im[i] = amplitude * table[2 * k + 1];
+    }
+}
+
+// Eight floats, loaded and stored at any float alignment. (The helpers are
+// inlined into the clones: no call passes a vector, whatever -Wpsabi says
+// of the baseline's ABI.)
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef float v8 __attribute__((vector_size(32)));
+typedef float v8u __attribute__((vector_size(32), aligned(4), __may_alias__));
+inline v8 load8(const float* p) { return *reinterpret_cast<const v8u*>(p); }
+inline void store8(float* p, v8 v) { *reinterpret_cast<v8u*>(p) = v; }
+
+// Range pass of columns [c, c + 8 NV) of row r (offset `row`) into out:
+// out = sum over k of h_k in[row + k cols], the taps in increasing k from 0,
+// as the plain loop adds them; NV vectors a plane kept in registers.
+template <int NV>
+inline void range_block(int c, std::size_t row, int cols, int k_lo, int k_hi, const float* range_taps, int kr,
+                        const float* re, const float* im, float* out_re, float* out_im) {
+  v8 ar[NV], ai[NV];
+  for (int j = 0; j < NV; ++j) ar[j] = v8{}, ai[j] = v8{};
+  for (int k = k_lo; k <= k_hi; ++k) {
+    const float h = range_taps[k + kr];
+    const std::size_t at = row + static_cast<std::ptrdiff_t>(k) * cols + c;
+    for (int j = 0; j < NV; ++j) {
+      ar[j] += h * load8(re + at + 8 * j);
+      ai[j] += h * load8(im + at + 8 * j);
     }
   }
+  for (int j = 0; j < NV; ++j) store8(out_re + c + 8 * j, ar[j]), store8(out_im + c + 8 * j, ai[j]);
+}
+
+// The point-spread function on one look's real and imaginary planes, row by
+// row: along range (rows) from re, im into `row` (the two planes' rows, each
+// between kb zeros on both sides, of stride tap_stride + 2 kb), then across
+// beams (columns, tap o of beam c at beam_taps[(o + kb) tap_stride + c])
+// into out_re, out_im. Each output is the sum of its taps in increasing
+// offset from 0, as a plain loop over the taps within the image adds them:
+// the padding and the columns past the image add exact zeros (the taps are
+// 0 there), which leave a sum unchanged. The sums are kept in registers over
+// blocks of 32 columns (8 where fewer are left); cloned for AVX-512 and AVX2
+// (the same bits in every clone: no fused multiply-adds, see CMakeLists.txt).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_spread(
+    int rows, int cols, const float* range_taps, int kr, const float* beam_taps, int kb, int tap_stride,
+    const float* re, const float* im, float* row_planes, float* out_re, float* out_im) {
+  const std::size_t stride = static_cast<std::size_t>(tap_stride) + 2 * kb;
+  float* mid_re = row_planes + kb;
+  float* mid_im = row_planes + stride + kb;
   for (int r = 0; r < rows; ++r) {
     const std::size_t row = static_cast<std::size_t>(r) * cols;
-    const float* in_re = mid_re + row;
-    const float* in_im = mid_im + row;
-    float* out_re = re + row;
-    float* out_im = im + row;
-    for (int c = 0; c < cols; ++c) out_re[c] = 0.0f, out_im[c] = 0.0f;
-    for (int o = -kb; o <= kb; ++o) {  // tap o of every beam c: in[c + o], in the fan
-      const float* h = beam_taps + static_cast<std::size_t>(o + kb) * cols;
-      const int lo = std::max(0, -o), hi = std::min(cols, cols - o);
-      for (int c = lo; c < hi; ++c) out_re[c] += h[c] * in_re[c + o];
-      for (int c = lo; c < hi; ++c) out_im[c] += h[c] * in_im[c + o];
+    const int k_lo = std::max(-kr, -r), k_hi = std::min(kr, rows - 1 - r);
+    int c = 0;
+    for (; c + 32 <= cols; c += 32) range_block<4>(c, row, cols, k_lo, k_hi, range_taps, kr, re, im, mid_re, mid_im);
+    for (; c + 8 <= cols; c += 8) range_block<1>(c, row, cols, k_lo, k_hi, range_taps, kr, re, im, mid_re, mid_im);
+    for (; c < cols; ++c) {
+      float sr = 0.0f, si = 0.0f;
+      for (int k = k_lo; k <= k_hi; ++k) {
+        const float h = range_taps[k + kr];
+        const std::size_t at = row + static_cast<std::ptrdiff_t>(k) * cols + c;
+        sr += h * re[at];
+        si += h * im[at];
+      }
+      mid_re[c] = sr, mid_im[c] = si;
+    }
+    float* dst_re = out_re + row;
+    float* dst_im = out_im + row;
+    for (int c0 = 0; c0 < cols; c0 += 32) {
+      // The offsets reaching a column of the image from the block's.
+      const int o_lo = std::max(-kb, -(c0 + 31)), o_hi = std::min(kb, cols - 1 - c0);
+      v8 ar[4] = {}, ai[4] = {};
+      for (int o = o_lo; o <= o_hi; ++o) {
+        const float* h = beam_taps + static_cast<std::size_t>(o + kb) * tap_stride + c0;
+        for (int j = 0; j < 4; ++j) {
+          const v8 t = load8(h + 8 * j);
+          ar[j] += t * load8(mid_re + c0 + o + 8 * j);
+          ai[j] += t * load8(mid_im + c0 + o + 8 * j);
+        }
+      }
+      if (c0 + 32 <= cols) {
+        for (int j = 0; j < 4; ++j) store8(dst_re + c0 + 8 * j, ar[j]), store8(dst_im + c0 + 8 * j, ai[j]);
+      } else {
+        alignas(32) float tail_re[32], tail_im[32];
+        for (int j = 0; j < 4; ++j) store8(tail_re + 8 * j, ar[j]), store8(tail_im + 8 * j, ai[j]);
+        for (int j = 0; j < cols - c0; ++j) dst_re[c0 + j] = tail_re[j], dst_im[c0 + j] = tail_im[j];
+      }
     }
   }
 }
@@ -157,7 +234,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_s
 }  // namespace
 
 std::complex<float> scatterer_field(std::uint64_t seed, const Imath::V3d& world, double spacing_m) {
-  return field_of_cell(noise_math::mix(seed ^ kScattererSalt), world, 1.0 / spacing_m);
+  return field_of_cell(noise_math::mix(seed ^ kScattererSalt), cell_term(world, 1.0 / spacing_m));
 }
 
 SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
@@ -200,27 +277,60 @@ SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
     beam_kernels_[static_cast<std::size_t>(b)] = unit_energy(taps);
   }
   // The same taps laid out per offset across the beams, for the beam pass's
-  // contiguous inner loop.
-  beam_taps_.assign(static_cast<std::size_t>(2 * beam_radius_ + 1) * nb, 0.0f);
+  // contiguous inner loop, in rows padded with zeros to whole blocks of 32.
+  tap_stride_ = (nb + 31) / 32 * 32;
+  beam_taps_.assign(static_cast<std::size_t>(2 * beam_radius_ + 1) * tap_stride_, 0.0f);
   for (int b = 0; b < nb; ++b)
     for (int k = 0; k <= 2 * beam_radius_; ++k)
-      beam_taps_[static_cast<std::size_t>(k) * nb + b] = beam_kernels_[static_cast<std::size_t>(b)][static_cast<std::size_t>(k)];
+      beam_taps_[static_cast<std::size_t>(k) * tap_stride_ + b] =
+          beam_kernels_[static_cast<std::size_t>(b)][static_cast<std::size_t>(k)];
   look_weights_ = weights_of_looks(n.looks);
   tvg_ = row_tvg_gains(d);
+  // The receiver noise's frozen part is the same at every frame: drawn once.
+  if (n.receiver_noise > 0.0 && n.frame_correlation > 0.0) {
+    const std::size_t pixels = static_cast<std::size_t>(d.beams) * d.range_bins;
+    frozen_re_.resize(look_weights_.size());
+    frozen_im_.resize(look_weights_.size());
+    for (std::size_t k = 0; k < look_weights_.size(); ++k)
+      frozen_noise(static_cast<int>(k), pixels, frozen_re_[k], frozen_im_[k]);
+  }
+}
+
+void SpeckleModel::frozen_noise(int look, std::size_t n, std::vector<float>& re, std::vector<float>& im) const {
+  const std::uint64_t seed = look_seed(d_.seed, look);
+  const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
+  const float frozen_amplitude = noise_amplitude * static_cast<float>(std::sqrt(std::sqrt(d_.noise.frame_correlation)));
+  const std::uint64_t frozen_key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ kFrozenSalt);
+  re.resize(n);
+  im.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::complex<float> z = frozen_amplitude * unit_gaussian(noise_math::mix(frozen_key + i));
+    re[i] = z.real();
+    im[i] = z.imag();
+  }
+}
+
+void SpeckleModel::find_cells(const IntensityImage& intensity, SpeckleBuffers& buf) const {
+  const std::size_t n = intensity.values.size();
+  buf.cell.resize(n);
+  const double per_spacing = 1.0 / spacing_;
+  for (std::size_t i = 0; i < n; ++i)
+    if (buf.anchored[i] && intensity.values[i] > 0.0f) buf.cell[i] = cell_term(buf.anchor[i], per_spacing);
 }
 
 void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                                 const Pose& pose, SpeckleBuffers& buf) const {
   const int M = d_.range_bins, nb = d_.beams, cols = pattern.columns();
   const double r_min = d_.range_min_m, bin = (d_.range_max_m - d_.range_min_m) / M;
-  buf.anchor.resize(intensity.values.size());
+  buf.cell.resize(intensity.values.size());
   buf.anchored.assign(intensity.values.size(), 0);
+  const double per_spacing = 1.0 / spacing_;
   const RangeBinner binner(d_);
   const Rotation to_world(pose.orientation);
   const auto set = [&](int m, int b, const Imath::V3d& x) {
     const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
     if (!buf.anchored[i]) {
-      buf.anchor[i] = x;
+      buf.cell[i] = cell_term(x, per_spacing);
       buf.anchored[i] = 1;
     }
   };
@@ -267,51 +377,68 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   const std::uint64_t unanchored = noise_math::mix(seed ^ kUnanchoredSalt);
   const float noise_amplitude = static_cast<float>(std::sqrt(d_.noise.receiver_noise));
   const std::uint64_t key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ static_cast<std::uint64_t>(frame));
-  // A frozen part (seed, pixel) and a fresh one (seed, frame, pixel), with
-  // complex correlation sqrt(c) between frames: the power's is c.
+  // Receiver noise: a frozen part (seed, pixel) and a fresh one (seed,
+  // frame, pixel), with complex correlation sqrt(c) between frames: the
+  // power's is c. It is written first; an echo pixel then adds its echo.
   const double c = d_.noise.frame_correlation;
-  const float frozen_amplitude = noise_amplitude * static_cast<float>(std::sqrt(std::sqrt(c)));
-  const float fresh_amplitude = noise_amplitude * static_cast<float>(std::sqrt(1.0 - std::sqrt(c)));
-  const std::uint64_t frozen_key = noise_math::mix(noise_math::mix(seed ^ kReceiverSalt) ^ kFrozenSalt);
+  const bool noisy = noise_amplitude > 0.0f;
+  if (noisy && c == 0.0) {
+    receiver_noise(key, n, noise_amplitude, nullptr, nullptr, buf.re.data(), buf.im.data());
+  } else if (noisy) {
+    const float fresh_amplitude = noise_amplitude * static_cast<float>(std::sqrt(1.0 - std::sqrt(c)));
+    const std::size_t k = static_cast<std::size_t>(look);
+    const bool drawn = k < frozen_re_.size() && frozen_re_[k].size() == n;  // else an image of another size
+    if (!drawn) frozen_noise(look, n, buf.blurred_re, buf.blurred_im);  // (free until the point-spread function)
+    receiver_noise(key, n, fresh_amplitude, drawn ? frozen_re_[k].data() : buf.blurred_re.data(),
+                   drawn ? frozen_im_[k].data() : buf.blurred_im.data(), buf.re.data(), buf.im.data());
+  } else {
+    std::fill(buf.re.begin(), buf.re.end(), 0.0f);
+    std::fill(buf.im.begin(), buf.im.end(), 0.0f);
+  }
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
-  const double per_spacing = 1.0 / spacing_;
   for (std::size_t i = 0; i < n; ++i) {
     const float v = intensity.values[i];
-    std::complex<float> echo = 0.0f;
-    if (v > 0.0f && std::isfinite(v)) {
+    if (!(v > 0.0f)) continue;
+    std::complex<float> echo;
+    if (std::isfinite(v)) {
       // An echo no ray's geometry places (a splat no pair of rays spans):
       // speckle frozen in the sonar's frame instead of the world's.
-      const std::complex<float> g = buf.anchored[i] ? field_of_cell(scatterers, buf.anchor[i], per_spacing)
+      const std::complex<float> g = buf.anchored[i] ? field_of_cell(scatterers, buf.cell[i])
                                                     : unit_gaussian(noise_math::mix(unanchored + i));
       echo = std::sqrt(v) * g;
-    } else if (v > 0.0f) {
+    } else {
       echo = std::sqrt(static_cast<float>(d_.max_intensity));  // +inf saturates
     }
     // Receiver noise enters before the beamformer and the range filter: the
     // point-spread function shapes it as it shapes the echo.
-    if (noise_amplitude > 0.0f) {
-      if (c == 0.0)
-        echo += noise_amplitude * unit_gaussian(noise_math::mix(key + i));
-      else
-        echo += fresh_amplitude * unit_gaussian(noise_math::mix(key + i)) +
-                frozen_amplitude * unit_gaussian(noise_math::mix(frozen_key + i));
-    }
-    buf.re[i] = echo.real();
-    buf.im[i] = echo.imag();
+    buf.re[i] = noisy ? echo.real() + buf.re[i] : echo.real();
+    buf.im[i] = noisy ? echo.imag() + buf.im[i] : echo.imag();
   }
-  // Along range (rows), then across beams (columns), each plane apart.
-  point_spread(rows, cols, range_kernel_.data(), static_cast<int>(range_kernel_.size() / 2), beam_taps_.data(),
-               beam_radius_, buf.re.data(), buf.im.data(), buf.blurred_re.data(), buf.blurred_im.data());
+  // Along range (rows), then across beams (columns), each plane apart, into
+  // the blurred planes, which then take the place of re and im.
+  const int kb = beam_radius_;
+  buf.row.assign(2 * (static_cast<std::size_t>(tap_stride_) + 2 * kb), 0.0f);
+  point_spread(rows, cols, range_kernel_.data(), static_cast<int>(range_kernel_.size() / 2), beam_taps_.data(), kb,
+               tap_stride_, buf.re.data(), buf.im.data(), buf.row.data(), buf.blurred_re.data(),
+               buf.blurred_im.data());
+  buf.re.swap(buf.blurred_re);
+  buf.im.swap(buf.blurred_im);
 }
 
 void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
                               int look) const {
+  find_cells(intensity, buf);
   blurred_look(intensity, frame, buf, look);
   buf.field.resize(buf.re.size());
   for (std::size_t i = 0; i < buf.re.size(); ++i) buf.field[i] = std::complex<float>(buf.re[i], buf.im[i]);
 }
 
 void SpeckleModel::echo_power(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
+  find_cells(intensity, buf);
+  power_of_looks(intensity, frame, buf);
+}
+
+void SpeckleModel::power_of_looks(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
   const std::size_t n = intensity.values.size();
   buf.power.assign(n, 0.0f);
   for (std::size_t k = 0; k < look_weights_.size(); ++k) {
@@ -337,7 +464,7 @@ void SpeckleModel::echo_power(const IntensityImage& intensity, std::int64_t fram
 void SpeckleModel::apply(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                          const Pose& pose, FinalImage& out, SpeckleBuffers& buf) const {
   find_anchors(intensity, pattern, rays, pose, buf);
-  echo_power(intensity, pose.frame, buf);
+  power_of_looks(intensity, pose.frame, buf);
   out.rows = intensity.rows;
   out.cols = intensity.cols;
   const std::size_t n = intensity.values.size();

@@ -64,10 +64,12 @@ namespace sonar {
 // Per-thread working memory of the speckle model, reused from frame to frame
 // (empty unless the model is used).
 struct SpeckleBuffers {
-  std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at
-  std::vector<std::uint8_t> anchored;    // per pixel: 1 when `anchor` is set
+  std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at (echo_field, echo_power)
+  std::vector<std::uint8_t> anchored;    // per pixel: 1 when it has a world point
+  std::vector<std::uint64_t> cell;       // per anchored pixel: its scatterer cell's hash term
   std::vector<std::complex<float>> field;  // one look's complex amplitude
-  std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and between the two passes
+  std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and after the point-spread function
+  std::vector<float> row;    // one row between the range and the beam pass (both planes, zero-padded)
   std::vector<float> power;  // the looks' weighted mean power
 };
 
@@ -101,6 +103,14 @@ class SpeckleModel {
  private:
   void find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                     const Pose& pose, SpeckleBuffers& buffers) const;
+  // The anchored echo pixels' cell terms (buffers.cell, the same for every
+  // look) from their world points (buffers.anchor). find_anchors finds the
+  // cell terms themselves.
+  void find_cells(const IntensityImage& intensity, SpeckleBuffers& buffers) const;
+  // echo_power once the cell terms are found.
+  void power_of_looks(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers) const;
+  // Look `look`'s frozen receiver noise (seed, pixel) of n pixels, its planes.
+  void frozen_noise(int look, std::size_t n, std::vector<float>& re, std::vector<float>& im) const;
   // One look's complex amplitude through the point-spread function, into buffers.re and buffers.im.
   void blurred_look(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buffers, int look) const;
 
@@ -108,8 +118,15 @@ class SpeckleModel {
   double spacing_;                              // scatterer lattice, metres
   std::vector<float> range_kernel_;             // taps -K..K along range, unit energy
   std::vector<std::vector<float>> beam_kernels_;  // per beam: taps -K..K across beams, unit energy
-  std::vector<float> beam_taps_;  // tap k's weight at every beam: (2K + 1) rows of Nb (0 beyond the fan)
+  // Tap k's weight at every beam: (2K + 1) rows of `tap_stride_` >= Nb (0
+  // beyond the fan and past Nb).
+  std::vector<float> beam_taps_;
   int beam_radius_ = 0;
+  int tap_stride_ = 0;
+  // Per look: the receiver noise's frozen part (noise.frame_correlation > 0)
+  // of every pixel, real and imaginary planes, drawn once per run (the same
+  // at every frame); empty when there is none.
+  std::vector<std::vector<float>> frozen_re_, frozen_im_;
   std::vector<double> look_weights_;
   std::vector<float> tvg_;  // per row, empty: no TVG
 };
