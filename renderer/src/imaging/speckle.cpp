@@ -146,6 +146,33 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void receive
     }
 }
 
+// Each pixel of positive intensity v adds its echo sqrt(v) g to the
+// receiver noise in re, im (kNoisy; else it is the value): g the field of
+// its scatterer cell (anchored: key `scatterers`, its cell term) or, an echo
+// no ray's geometry places (a splat no pair of rays spans), speckle frozen
+// in the sonar's frame instead of the world's (key `unanchored`, the
+// pixel); +inf saturates (sqrt of intensity.max). Written without branches
+// (every pixel draws; the others keep their value) so that it vectorises,
+// cloned for AVX-512 and AVX2 (the same bits in every clone).
+template <bool kNoisy>
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_echo(
+    std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
+    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
+    float* __restrict re, float* __restrict im) {
+  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+  for (std::size_t i = 0; i < n; ++i) {
+    const float v = values[i];
+    const std::uint64_t h = noise_math::mix(anchored[i] ? scatterers + cell[i] : unanchored + i);
+    const std::uint32_t k = static_cast<std::uint32_t>(h >> 52);
+    const bool finite = v - v == 0.0f;
+    const float a = std::sqrt(v);
+    const float er = finite ? a * table[2 * k] : saturated;
+    const float ei = finite ? a * table[2 * k + 1] : 0.0f;
+    re[i] = v > 0.0f ? (kNoisy ? er + re[i] : er) : re[i];
+    im[i] = v > 0.0f ? (kNoisy ? ei + im[i] : ei) : im[i];
+  }
+}
+
 // Eight floats, loaded and stored at any float alignment. (The helpers are
 // inlined into the clones: no call passes a vector, whatever -Wpsabi says
 // of the baseline's ABI.)
@@ -315,7 +342,7 @@ void SpeckleModel::find_cells(const IntensityImage& intensity, SpeckleBuffers& b
   buf.cell.resize(n);
   const double per_spacing = 1.0 / spacing_;
   for (std::size_t i = 0; i < n; ++i)
-    if (buf.anchored[i] && intensity.values[i] > 0.0f) buf.cell[i] = cell_term(buf.anchor[i], per_spacing);
+    if (buf.anchored[i]) buf.cell[i] = cell_term(buf.anchor[i], per_spacing);
 }
 
 void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
@@ -395,25 +422,13 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
     std::fill(buf.re.begin(), buf.re.end(), 0.0f);
     std::fill(buf.im.begin(), buf.im.end(), 0.0f);
   }
+  // Each echo pixel adds its echo (receiver noise enters before the
+  // beamformer and the range filter: the point-spread function shapes it as
+  // it shapes the echo).
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
-  for (std::size_t i = 0; i < n; ++i) {
-    const float v = intensity.values[i];
-    if (!(v > 0.0f)) continue;
-    std::complex<float> echo;
-    if (std::isfinite(v)) {
-      // An echo no ray's geometry places (a splat no pair of rays spans):
-      // speckle frozen in the sonar's frame instead of the world's.
-      const std::complex<float> g = buf.anchored[i] ? field_of_cell(scatterers, buf.cell[i])
-                                                    : unit_gaussian(noise_math::mix(unanchored + i));
-      echo = std::sqrt(v) * g;
-    } else {
-      echo = std::sqrt(static_cast<float>(d_.max_intensity));  // +inf saturates
-    }
-    // Receiver noise enters before the beamformer and the range filter: the
-    // point-spread function shapes it as it shapes the echo.
-    buf.re[i] = noisy ? echo.real() + buf.re[i] : echo.real();
-    buf.im[i] = noisy ? echo.imag() + buf.im[i] : echo.imag();
-  }
+  const float saturated = std::sqrt(static_cast<float>(d_.max_intensity));
+  (noisy ? add_echo<true> : add_echo<false>)(n, intensity.values.data(), buf.anchored.data(), buf.cell.data(),
+                                             scatterers, unanchored, saturated, buf.re.data(), buf.im.data());
   // Along range (rows), then across beams (columns), each plane apart, into
   // the blurred planes, which then take the place of re and im.
   const int kb = beam_radius_;

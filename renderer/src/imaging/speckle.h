@@ -103,7 +103,7 @@ class SpeckleModel {
  private:
   void find_anchors(const IntensityImage& intensity, const RayPattern& pattern, const RayLayers& rays,
                     const Pose& pose, SpeckleBuffers& buffers) const;
-  // The anchored echo pixels' cell terms (buffers.cell, the same for every
+  // The anchored pixels' cell terms (buffers.cell, the same for every
   // look) from their world points (buffers.anchor). find_anchors finds the
   // cell terms themselves.
   void find_cells(const IntensityImage& intensity, SpeckleBuffers& buffers) const;
