@@ -118,13 +118,22 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   // per-thread row and no-echo mask.
   const std::uint64_t azimuth_term = std::uint64_t(azimuth_kernel_taps_bound(d)) * 8;
   const std::uint64_t azimuth_thread_term = d.azimuth_pattern != AzimuthPattern::None ? pixels + 4 * d.beams : 0;
+  // The speckle model's per-thread planes (anchored flag, cell term, the
+  // field's planes before and after the point-spread function, the power:
+  // 29 bytes a pixel) and, shared, its receiver noise's frozen part (drawn
+  // once per run: 8 bytes a pixel a look).
+  const bool speckle = d.noise.model == NoiseModel::Speckle;
+  const std::uint64_t speckle_thread_term = speckle ? pixels * 29 : 0;
+  const std::uint64_t looks = static_cast<std::uint64_t>(std::ceil(d.noise.looks - 1e-12));
+  const std::uint64_t speckle_term =
+      speckle && d.noise.receiver_noise > 0.0 && d.noise.frame_correlation > 0.0 ? pixels * 8 * looks : 0;
 
   MemoryEstimate e;
   e.threads = std::max(1, threads);
-  e.per_thread = ray_term + image_term + fan_term + exr_term + azimuth_thread_term;
-  e.bytes = e.per_thread * e.threads + pattern_term + fan_taps + caster_term + azimuth_term;
+  e.per_thread = ray_term + image_term + fan_term + exr_term + azimuth_thread_term + speckle_thread_term;
+  e.bytes = e.per_thread * e.threads + pattern_term + fan_taps + caster_term + azimuth_term + speckle_term;
   const std::uint64_t rays_total = ray_term * e.threads + pattern_term;
-  const std::uint64_t image_total = image_term * e.threads;
+  const std::uint64_t image_total = (image_term + speckle_thread_term) * e.threads + speckle_term;
   const std::uint64_t fan_total = fan_term * e.threads + fan_taps;
   const std::uint64_t exr_total = exr_term * e.threads;
   const std::uint64_t largest = std::max({rays_total, image_total, fan_total, exr_total});

@@ -80,6 +80,28 @@ TEST(RunMemory, FootprintRaysPerThread) {
   EXPECT_NE(err.message().find("2 threads x 5.34 GiB"), std::string::npos) << err.what();
 }
 
+// The speckle model's planes: 29 bytes a pixel a thread (anchored flag,
+// cell term, two planes before and two after the point-spread function, the
+// power) and, with a frozen receiver noise, 8 bytes a pixel a look shared
+// (ceil(1.5) = 2 looks).
+TEST(RunMemory, SpecklePlanesAndFrozenNoise) {
+  SonarDescription d;
+  d.beams = 96;
+  d.range_bins = 512;
+  const std::uint64_t pixels = 96 * 512;
+  const MemoryEstimate paper = estimate_run_memory(Scene{}, d, FrameOutputs{}, layers_needed(d), 2);
+  d.noise.model = NoiseModel::Speckle;
+  d.noise.looks = 1.5;
+  const MemoryEstimate speckle = estimate_run_memory(Scene{}, d, FrameOutputs{}, layers_needed(d), 2);
+  EXPECT_EQ(speckle.per_thread, paper.per_thread + pixels * 29);
+  EXPECT_EQ(speckle.bytes, paper.bytes + 2 * pixels * 29);
+  d.noise.receiver_noise = 0.5;
+  d.noise.frame_correlation = 0.5;
+  const MemoryEstimate frozen = estimate_run_memory(Scene{}, d, FrameOutputs{}, layers_needed(d), 2);
+  EXPECT_EQ(frozen.per_thread, speckle.per_thread);
+  EXPECT_EQ(frozen.bytes, speckle.bytes + pixels * 8 * 2);
+}
+
 TEST(RunMemory, TheLargestTermIsNamed) {
   SonarDescription d;
   d.rays_per_beam = 1;
