@@ -164,10 +164,11 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_ech
     const float v = values[i];
     const std::uint64_t h = noise_math::mix(anchored[i] ? scatterers + cell[i] : unanchored + i);
     const std::uint32_t k = static_cast<std::uint32_t>(h >> 52);
+    const float gr = table[2 * k], gi = table[2 * k + 1];
     const bool finite = v - v == 0.0f;
     const float a = std::sqrt(v);
-    const float er = finite ? a * table[2 * k] : saturated;
-    const float ei = finite ? a * table[2 * k + 1] : 0.0f;
+    const float er = finite ? a * gr : saturated;
+    const float ei = finite ? a * gi : 0.0f;
     re[i] = v > 0.0f ? (kNoisy ? er + re[i] : er) : re[i];
     im[i] = v > 0.0f ? (kNoisy ? ei + im[i] : ei) : im[i];
   }
