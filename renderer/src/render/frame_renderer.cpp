@@ -39,7 +39,8 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
       speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr),
       // The speckle model applies the TVG itself, after its receiver noise.
       row_gains_(speckle_ ? row_losses(sonar) : row_gains(sonar)),
-      azimuth_(speckle_ ? SonarDescription{} : sonar) {
+      azimuth_(speckle_ || sonar.azimuth_pattern == AzimuthPattern::None ? std::nullopt
+                                                                           : std::make_optional<AzimuthKernel>(sonar)) {
   if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
   if (outputs_.layers)
     for (const Mesh& m : scene.meshes) object_ids_.push_back(surface_id_of(m));
@@ -61,8 +62,8 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   }
   // The beams' azimuth pattern (none by default) and the propagation loss
   // (and TVG; none by default): per row across the beams, and per row.
-  const bool paper_noise = sonar_.noise.model == NoiseModel::Paper && !azimuth_.empty();
-  azimuth_.apply(b.intensity, b.azimuth_row, paper_noise ? &b.no_echo : nullptr);
+  const bool paper_noise = sonar_.noise.model == NoiseModel::Paper && azimuth_;
+  if (azimuth_) azimuth_->apply(b.intensity, b.azimuth_row, paper_noise ? &b.no_echo : nullptr);
   apply_row_gains(row_gains_, b.intensity);
   if (echoes) b.echoes.finish(pattern_, b.rays, sonar_, pose, object_ids_, b.truth);
   if (speckle_)

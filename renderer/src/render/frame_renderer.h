@@ -3,6 +3,7 @@
 // noise, and hand the products to the writers.
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -88,9 +89,9 @@ class FrameRenderer {
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
   std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
   std::vector<float> row_gains_;  // per image row: propagation loss (and TVG without speckle); empty: none
-  // The beams' azimuth pattern on the intensity (empty: none, or the speckle
-  // model applies it to its complex field).
-  AzimuthKernel azimuth_;
+  // The beams' azimuth pattern on the intensity (none without a pattern, or
+  // when the speckle model applies it to its complex field).
+  std::optional<AzimuthKernel> azimuth_;
 };
 
 }  // namespace sonar
