@@ -285,6 +285,7 @@ struct RayCaster::Impl {
   struct TriangleFrame {
     unsigned geom = RTC_INVALID_GEOMETRY_ID, prim = RTC_INVALID_GEOMETRY_ID;
     V3f g0{0.0f}, g1{0.0f}, n{0.0f};  // body frame
+    float grazing = 0.0f;             // 1e-12 |n|: a smaller |d . n| is grazing
     void update(const MeshShading& sh, unsigned geom_id, unsigned prim_id, const V3f& ng_world,
                 const Imath::M33d& to_body) {
       if (geom_id == geom && prim_id == prim) return;
@@ -298,24 +299,61 @@ struct RayCaster::Impl {
       g0 = body(g[0]);
       g1 = body(g[1]);
       n = body(ng_world);
+      grazing = 1e-12f * n.length();
     }
   };
-  static void texcoord_derivatives(const TriangleFrame& t, const V3f& d, float range, V2f& uv_dphi,
-                                   V2f& uv_dtheta) {
-    const float dn = d.dot(t.n);
-    const float horizontal = std::sqrt(d.x * d.x + d.y * d.y);
-    if (!(std::fabs(dn) > 1e-12f * t.n.length()) || !(horizontal > 0.0f)) {  // grazing or degenerate
-      uv_dphi = uv_dtheta = V2f(0.0f);
-      return;
+
+  // Per lane of a packet, what the texture-coordinate derivatives read: the
+  // ray's body direction and range and its triangle's frame, lane by lane
+  // (structure of arrays), so that the derivatives of all lanes are computed
+  // in one loop the compiler vectorises. Lanes without a textured hit carry
+  // whatever they held: their results are not read.
+  struct LaneFrames {
+    float n[3][kPacket], g0[3][kPacket], g1[3][kPacket], grazing[kPacket];
+    void set(int k, const TriangleFrame& t) {
+      for (int a = 0; a < 3; ++a) {
+        n[a][k] = t.n[a];
+        g0[a][k] = t.g0[a];
+        g1[a][k] = t.g1[a];
+      }
+      grazing[k] = t.grazing;
     }
-    const float s = d.z / horizontal;
-    // The two directional derivatives of d dotted with a body vector v.
-    const auto along_theta = [&](const V3f& v) { return d.x * v.y - d.y * v.x; };
-    const auto along_phi = [&](const V3f& v) { return horizontal * v.z - s * (d.x * v.x + d.y * v.y); };
-    const float k_theta = along_theta(t.n) / dn, k_phi = along_phi(t.n) / dn;
-    const float gd0 = t.g0.dot(d), gd1 = t.g1.dot(d);
-    uv_dtheta = V2f(along_theta(t.g0) - gd0 * k_theta, along_theta(t.g1) - gd1 * k_theta) * range;
-    uv_dphi = V2f(along_phi(t.g0) - gd0 * k_phi, along_phi(t.g1) - gd1 * k_phi) * range;
+  };
+  // Whether Imath's length() of v scales it first (|v|^2 below twice the
+  // smallest normal float): the lane loops' plain square root would differ.
+  static bool tiny(const V3f& v) { return v.dot(v) < 2.0f * std::numeric_limits<float>::min(); }
+
+  struct LaneDerivatives {
+    float dphi[2][kPacket], dtheta[2][kPacket];
+  };
+  // Grazing or degenerate lanes get zero derivatives. Every lane's arithmetic
+  // is done (divisions by zero included) and the result selected, which is
+  // what lets the loop vectorise; the operations are those of the scalar
+  // formula above, in its order, so each lane's result is bit for bit the
+  // scalar one.
+  static void texcoord_derivatives(const float* dx_, const float* dy_, const float* dz_, const float* range,
+                                   const LaneFrames& t, LaneDerivatives& out) {
+    for (int k = 0; k < kPacket; ++k) {
+      const float dx = dx_[k], dy = dy_[k], dz = dz_[k];
+      const float nx = t.n[0][k], ny = t.n[1][k], nz = t.n[2][k];
+      const float dn = dx * nx + dy * ny + dz * nz;
+      const float horizontal = std::sqrt(dx * dx + dy * dy);
+      const bool usable = std::fabs(dn) > t.grazing[k] && horizontal > 0.0f;
+      const float s = dz / horizontal;
+      // The two directional derivatives of d dotted with a body vector v.
+      const auto along_theta = [&](float vx, float vy) { return dx * vy - dy * vx; };
+      const auto along_phi = [&](float vx, float vy, float vz) { return horizontal * vz - s * (dx * vx + dy * vy); };
+      const float k_theta = along_theta(nx, ny) / dn, k_phi = along_phi(nx, ny, nz) / dn;
+      const float* g[2][3] = {{t.g0[0], t.g0[1], t.g0[2]}, {t.g1[0], t.g1[1], t.g1[2]}};
+      for (int c = 0; c < 2; ++c) {
+        const float gx = g[c][0][k], gy = g[c][1][k], gz = g[c][2][k];
+        const float gd = gx * dx + gy * dy + gz * dz;
+        const float dtheta = (along_theta(gx, gy) - gd * k_theta) * range[k];
+        const float dphi = (along_phi(gx, gy, gz) - gd * k_phi) * range[k];
+        out.dtheta[c][k] = usable ? dtheta : 0.0f;
+        out.dphi[c][k] = usable ? dphi : 0.0f;
+      }
+    }
   }
 
   // One packet of the pattern: up to kPacket rays of column `col`, from row
@@ -324,6 +362,7 @@ struct RayCaster::Impl {
     RTCRayHit16 rh;
     int valid[kPacket];
     std::size_t index[kPacket];
+    float body[3][kPacket];  // the lanes' directions in the body frame (the pattern's)
     int count = 0;
   };
 
@@ -345,19 +384,18 @@ struct RayCaster::Impl {
     RTCRay16& ray = pk.rh.ray;
     // The lanes' body directions first (strided reads down the column), then
     // the set-up itself in loops over the lanes that the compiler vectorises.
-    float bx[kPacket], by[kPacket], bz[kPacket];
     for (int k = 0; k < kPacket; ++k) {
       // Lanes past the column's end repeat its last ray, masked off.
       const std::size_t i = (row0 + static_cast<std::size_t>(std::min(k, pk.count - 1))) * cols + col;
       pk.index[k] = i;
       pk.valid[k] = k < pk.count ? -1 : 0;
       const V3f& d = pattern.directions[i];
-      bx[k] = d.x;
-      by[k] = d.y;
-      bz[k] = d.z;
+      pk.body[0][k] = d.x;
+      pk.body[1][k] = d.y;
+      pk.body[2][k] = d.z;
     }
     for (int k = 0; k < kPacket; ++k) {
-      const V3f d = f.world(V3f(bx[k], by[k], bz[k]));
+      const V3f d = f.world(V3f(pk.body[0][k], pk.body[1][k], pk.body[2][k]));
       ray.dir_x[k] = d.x;
       ray.dir_y[k] = d.y;
       ray.dir_z[k] = d.z;
@@ -518,16 +556,22 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
                     [&](const tbb::blocked_range<std::size_t>& r) {
     embree::RayQuery query(/*coherent=*/true);
     // Zeroed once: Embree leaves the hit fields of missed lanes as they were,
-    // and the incidence loop below reads every lane.
+    // and the lane loops below read every lane.
     Impl::Packet pk{};
-    // Per packet: the geometric incidence of every lane at once (a loop the
-    // compiler vectorises), then each hit's shading data and texture
-    // coordinate. Texture lookups are queued and made together, a run of
-    // lookups into one texture at a time (TextureSampler::red_many
-    // vectorises their arithmetic). Only lanes on smooth or normal-mapped
-    // meshes, or runs that keep normals, take the per-lane normal path below.
+    // Per packet: first what every lane needs, in loops over all lanes that
+    // the compiler vectorises (the geometric incidence, the unit normal and
+    // its body-frame copy facing the sonar, the texture coordinate and its
+    // derivatives); then each hit's entries, lane by lane. Texture lookups
+    // are queued and made together, a run of lookups into one texture at a
+    // time (TextureSampler::red_many vectorises their arithmetic). Only lanes
+    // on smooth or normal-mapped meshes take the per-lane shading path below.
     constexpr int kQueue = kPacket * static_cast<int>(kPacketsPerTile);
     float incidence[kPacket];
+    float unit[3][kPacket], facing[3][kPacket];  // the unit normal, world and body frame (facing the sonar)
+    float corner[3][2][kPacket], uv[2][kPacket];  // the triangle's texture coordinates, the hit's
+    bool textured_hit[kPacket];
+    Impl::LaneFrames frames;
+    Impl::LaneDerivatives derivatives;
     float factor[kQueue], texel[kQueue];
     V2f texcoord[kQueue];
     const TextureSampler* sampler[kQueue];
@@ -555,6 +599,53 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         const float c = len > 0.0f ? std::fabs(dot) / len : std::fabs(ray.dir_z[k]);
         incidence[k] = std::min(c, 1.0f);
       }
+      // Ng / |Ng| as Imath's normalisation computes it, but for normals so
+      // short that Imath scales them first (tiny_normal: redone per lane).
+      if (need_normal)
+        for (int k = 0; k < kPacket; ++k) {
+          const float nx = hit.Ng_x[k], ny = hit.Ng_y[k], nz = hit.Ng_z[k];
+          const float len = std::sqrt(nx * nx + ny * ny + nz * nz);
+          const bool usable = len > 0.0f;
+          unit[0][k] = usable ? nx / len : 0.0f;
+          unit[1][k] = usable ? ny / len : 0.0f;
+          unit[2][k] = usable ? nz / len : 1.0f;
+        }
+      if (request.normal)
+        for (int k = 0; k < kPacket; ++k) {
+          const float ux = unit[0][k], uy = unit[1][k], uz = unit[2][k];
+          const bool away = ux * ray.dir_x[k] + uy * ray.dir_y[k] + uz * ray.dir_z[k] > 0.0f;
+          const double x = away ? -ux : ux, y = away ? -uy : uy, z = away ? -uz : uz;
+          for (int a = 0; a < 3; ++a)
+            facing[a][k] = static_cast<float>(x * to_body[0][a] + y * to_body[1][a] + z * to_body[2][a]);
+        }
+      // The corners' texture coordinates of the textured hits (and their
+      // triangles' frames), then every lane's barycentric mix and derivatives.
+      bool any_textured = false;
+      for (int k = 0; k < kPacket; ++k) {
+        textured_hit[k] = false;
+        if (k >= pk.count || hit.geomID[k] == RTC_INVALID_GEOMETRY_ID || !request.reflectivity) continue;
+        const MeshShading& sh = im.shading[hit.geomID[k]];
+        if (!sh.base_color) continue;
+        textured_hit[k] = any_textured = true;
+        const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(hit.primID[k])];
+        for (int c = 0; c < 3; ++c) {
+          const V2f& t = (*sh.base_uv)[tri[c]];
+          corner[c][0][k] = t.x;
+          corner[c][1][k] = t.y;
+        }
+        if (need_uv_derivatives) {
+          triangle.update(sh, hit.geomID[k], hit.primID[k], V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]), to_body);
+          frames.set(k, triangle);
+        }
+      }
+      if (any_textured) {
+        for (int k = 0; k < kPacket; ++k) {
+          const float u = hit.u[k], w = hit.v[k], v0 = 1.0f - u - w;
+          for (int a = 0; a < 2; ++a) uv[a][k] = corner[0][a][k] * v0 + corner[1][a][k] * u + corner[2][a][k] * w;
+        }
+        if (need_uv_derivatives)
+          Impl::texcoord_derivatives(pk.body[0], pk.body[1], pk.body[2], ray.tfar, frames, derivatives);
+      }
       for (int k = 0; k < pk.count; ++k) {
         const std::size_t i = pk.index[k];
         if (hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -570,34 +661,30 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         out.hit[i] = 1;
         out.range[i] = ray.tfar[k];  // directions are unit: t is the Euclidean range
         const MeshShading& sh = im.shading[hit.geomID[k]];
-        const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(hit.primID[k])];
-        const float u = hit.u[k], w = hit.v[k];
-        const V3f dir(ray.dir_x[k], ray.dir_y[k], ray.dir_z[k]);
 
         if (request.reflectivity) {
           const float c = sh.material ? sh.material->base_color_red : 1.0f;
-          if (sh.base_color) {
-            const V2f uv = barycentric(*sh.base_uv, tri, u, w);
+          if (textured_hit[k]) {
+            const V2f at(uv[0][k], uv[1][k]);
             bool looked_up = false;
             if (need_uv_derivatives) {
-              V2f uv_dphi, uv_dtheta;
-              triangle.update(sh, hit.geomID[k], hit.primID[k], V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]), to_body);
-              Impl::texcoord_derivatives(triangle, pattern.directions[i], ray.tfar[k], uv_dphi, uv_dtheta);
+              const V2f uv_dphi(derivatives.dphi[0][k], derivatives.dphi[1][k]);
+              const V2f uv_dtheta(derivatives.dtheta[0][k], derivatives.dtheta[1][k]);
               if (footprint_layers) {
                 out.reflectivity_map[i] = sh.reflectivity_map;
-                out.texcoord[i] = uv;
+                out.texcoord[i] = at;
                 out.texcoord_dphi[i] = uv_dphi;
                 out.texcoord_dtheta[i] = uv_dtheta;
               }
               if (filtered) {
                 const float extent = pattern.elevation_upper_rad[i] - pattern.elevation_lower_rad[i];
-                out.reflectivity[i] = c * sh.filter->average(uv, uv_dphi * extent, uv_dtheta * column_width);
+                out.reflectivity[i] = c * sh.filter->average(at, uv_dphi * extent, uv_dtheta * column_width);
                 looked_up = true;
               }
             }
             if (!looked_up) {  // the bilinear value at the hit, queued
               factor[lookups] = c;
-              texcoord[lookups] = uv;
+              texcoord[lookups] = at;
               sampler[lookups] = sh.base_color;
               textured[lookups++] = i;
             }
@@ -608,25 +695,37 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         }
         if (request.surface_id) out.surface_id[i] = sh.scene_index;
         if (!need_normal) continue;
-        if (!request.normal && !sh.smooth && !sh.normal_map) {
+        const bool shaded = sh.smooth || sh.normal_map;
+        if (!request.normal && !shaded) {
           out.incidence[i] = incidence[k];
           continue;
         }
 
-        V3f ng(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
-        const float ng_len = ng.length();
-        ng = ng_len > 0.0f ? ng / ng_len : V3f(0.0f, 0.0f, 1.0f);
+        const V3f dir(ray.dir_x[k], ray.dir_y[k], ray.dir_z[k]);
+        V3f ng(unit[0][k], unit[1][k], unit[2][k]);
+        const bool tiny_normal = Impl::tiny(V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]));
+        if (tiny_normal) {
+          ng = V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
+          const float ng_len = ng.length();
+          ng = ng_len > 0.0f ? ng / ng_len : V3f(0.0f, 0.0f, 1.0f);
+        }
         if (request.normal) {
-          const V3f facing = ng.dot(dir) > 0.0f ? -ng : ng;
-          const V3d b = V3d(facing.x, facing.y, facing.z) * to_body;
-          out.normal[i] = V3f(static_cast<float>(b.x), static_cast<float>(b.y), static_cast<float>(b.z));
+          if (tiny_normal) {
+            const V3f away = ng.dot(dir) > 0.0f ? -ng : ng;
+            const V3d b = V3d(away.x, away.y, away.z) * to_body;
+            out.normal[i] = V3f(static_cast<float>(b.x), static_cast<float>(b.y), static_cast<float>(b.z));
+          } else {
+            out.normal[i] = V3f(facing[0][k], facing[1][k], facing[2][k]);
+          }
         }
         if (!request.incidence) continue;
-        if (!sh.smooth && !sh.normal_map) {
+        if (!shaded) {
           out.incidence[i] = incidence[k];
           continue;
         }
 
+        const std::uint32_t* tri = &sh.mesh->indices[3 * static_cast<std::size_t>(hit.primID[k])];
+        const float u = hit.u[k], w = hit.v[k];
         V3f n = ng;
         if (sh.smooth) {
           const V3f s = barycentric(sh.mesh->normals, tri, u, w);
