@@ -105,7 +105,7 @@ Imath::V3d unit(const Imath::V3d& v) { return v / std::sqrt(v.dot(v)); }
 // One ray as footprint splatting sees it (from the pattern's rays or from
 // the sub-rays of an edge refinement).
 struct Sample {
-  Imath::V3d dir;            // unit, body frame
+  Imath::V3d dir{0.0, 0.0, 0.0};  // unit, body frame
   double phi = 0.0;          // elevation
   double density = 0.0;      // image weight per radian of elevation
   double range = 0.0;
@@ -117,7 +117,7 @@ struct Sample {
   // Where the hit is in its reflectivity texture (map < 0: untextured, or
   // the layers were not cast).
   int map = -1;
-  Imath::V2f uv, uv_dphi, uv_dtheta;
+  Imath::V2f uv{0.0f, 0.0f}, uv_dphi{0.0f, 0.0f}, uv_dtheta{0.0f, 0.0f};
 };
 
 // The plane a single ray sees: unit m away from the sonar, distance p,
@@ -205,38 +205,40 @@ class FootprintSplatter {
     }
     std::size_t next_refined = 0;
     const std::size_t refined = refinement ? refinement->intervals.size() : 0;
-    std::vector<Ray>& upper = first_row();
+    Rows& rays = first_rows();
     for (int row = 0; row + 1 < pattern_.rows; ++row) {
       const std::size_t base = static_cast<std::size_t>(row) * cols;
       for (int col = 0; col < cols; ++col) {
         const std::size_t a = base + col;
         const int beam = beam_of(col);
         const Imath::V2d& axis = column_axes[static_cast<std::size_t>(col)];
-        Ray& ra = upper[static_cast<std::size_t>(col)];
-        const Ray rb = ray(sample(a + cols));
+        const Ray& ra = rays.upper[static_cast<std::size_t>(col)];
+        Ray& rb = rays.lower[static_cast<std::size_t>(col)];
+        set_ray(rb, a + cols);
         if (next_refined < refined && refinement->intervals[next_refined] == a)
           integrate_refined(*refinement, next_refined++, ra, rb, axis, beam);
         else if (ra.s.hit || rb.s.hit)
           integrate(ra, rb, classify(ra, rb, axis), axis, beam);
-        ra = rb;
       }
+      std::swap(rays.upper, rays.lower);
     }
   }
 
   // The depth jumps, in the order run() visits intervals.
   void find_jumps(const std::vector<Imath::V2d>& column_axes, std::vector<std::uint32_t>& out) const {
     const int cols = pattern_.columns();
-    std::vector<Ray>& upper = first_row();
+    Rows& rays = first_rows();
     for (int row = 0; row + 1 < pattern_.rows; ++row) {
       const std::size_t base = static_cast<std::size_t>(row) * cols;
       for (int col = 0; col < cols; ++col) {
         const std::size_t a = base + col;
-        Ray& ra = upper[static_cast<std::size_t>(col)];
-        const Ray rb = ray(sample(a + cols));
+        const Ray& ra = rays.upper[static_cast<std::size_t>(col)];
+        Ray& rb = rays.lower[static_cast<std::size_t>(col)];
+        set_ray(rb, a + cols);
         if ((ra.s.hit || rb.s.hit) && classify(ra, rb, column_axes[static_cast<std::size_t>(col)]).join == Join::Jump)
           out.push_back(static_cast<std::uint32_t>(a));
-        ra = rb;
       }
+      std::swap(rays.upper, rays.lower);
     }
   }
 
@@ -254,23 +256,34 @@ class FootprintSplatter {
     return extent > 0.0 ? pattern_.weight[i] / extent : 0.0;
   }
 
-  static Ray ray(const Sample& s) { return {s, plane_of(s)}; }
+  // Ray i of the pattern, written in place (a Ray is large: no copies).
+  void set_ray(Ray& r, std::size_t i) const {
+    sample_of(pattern_, layers_, i, r.s);
+    r.s.density = density(i);
+    r.P = plane_of(r.s);
+  }
 
-  // The rays of row 0, in per-thread scratch reused from frame to frame; the
-  // pass over the rows keeps in it the upper ray of each column's interval.
-  std::vector<Ray>& first_row() const {
-    thread_local std::vector<Ray> rays;
-    rays.resize(static_cast<std::size_t>(pattern_.columns()));
-    for (std::size_t c = 0; c < rays.size(); ++c) rays[c] = ray(sample(c));
+  // The rays of two rows, in per-thread scratch reused from frame to frame:
+  // the pass over the rows fills `lower` with a row's rays while `upper`
+  // holds the row above (the upper ray of each column's interval), then
+  // swaps the two. Row 0 is filled into `upper`.
+  struct Rows {
+    std::vector<Ray> upper, lower;
+  };
+  Rows& first_rows() const {
+    thread_local Rows rays;
+    rays.upper.resize(static_cast<std::size_t>(pattern_.columns()));
+    rays.lower.resize(rays.upper.size());
+    for (std::size_t c = 0; c < rays.upper.size(); ++c) set_ray(rays.upper[c], c);
     return rays;
   }
 
-  static Sample sample_of(const RayPattern& p, const RayLayers& l, std::size_t i) {
-    Sample s;
+  static void sample_of(const RayPattern& p, const RayLayers& l, std::size_t i, Sample& s) {
+    s = Sample{};
     s.hit = l.hit[i] != 0;
     s.dir = Imath::V3d(p.directions[i]);
     s.phi = p.elevation_rad[i];
-    if (!s.hit) return s;
+    if (!s.hit) return;
     s.range = l.range[i];
     s.value = static_cast<double>(l.reflectivity[i]) * l.incidence[i];
     s.shade = l.incidence[i];
@@ -282,10 +295,10 @@ class FootprintSplatter {
       s.uv_dphi = l.texcoord_dphi[i];
       s.uv_dtheta = l.texcoord_dtheta[i];
     }
-    return s;
   }
   Sample sample(std::size_t i) const {
-    Sample s = sample_of(pattern_, layers_, i);
+    Sample s;
+    sample_of(pattern_, layers_, i, s);
     s.density = density(i);
     return s;
   }
@@ -557,16 +570,21 @@ class FootprintSplatter {
   void integrate_refined(const EdgeRefinement& r, std::size_t k, const Ray& a, const Ray& b, const Imath::V2d& axis,
                          int beam) {
     const std::size_t cols = r.intervals.size();
-    Ray prev = a;
+    // The sub-rays are written in turn into two slots: `prev` stays intact.
+    Ray slots[2];
+    const Ray* prev = &a;
     for (int j = 0; j <= r.rays.rows; ++j) {
-      Ray next = b;
+      const Ray* next = &b;
       if (j < r.rays.rows) {
-        Sample s = sample_of(r.rays, r.layers, static_cast<std::size_t>(j) * cols + k);
+        Ray& n = slots[j & 1];
+        Sample& s = n.s;
+        sample_of(r.rays, r.layers, static_cast<std::size_t>(j) * cols + k, s);
         const double f = (a.s.phi - s.phi) / (a.s.phi - b.s.phi);
         s.density = a.s.density + f * (b.s.density - a.s.density);
-        next = ray(s);
+        n.P = plane_of(s);
+        next = &n;
       }
-      integrate(prev, next, classify(prev, next, axis), axis, beam);
+      integrate(*prev, *next, classify(*prev, *next, axis), axis, beam);
       prev = next;
     }
   }
