@@ -310,16 +310,24 @@ const Texture& FootprintFilter::level(int k) const {
 namespace {
 
 // The tap grid on a padded level, in texel positions (texel centres at whole
-// numbers): tap (i, j) at (x0, y0) + i (xa, ya) + j (xb, yb), made by the
-// additions of the walk along rows of the grid (the sums' rounding is part of
-// the result), each tap's four texels within the padding of `t` (rows `pitch`
-// floats apart). The sum of the taps' bilinear values, in grid order.
+// numbers): tap k = i nb + j (i < na, j < nb) at ((x0 + i xa) + j xb, (y0 +
+// i ya) + j yb), each tap's four texels within the padding of `t` (rows
+// `pitch` floats apart). The sum of the taps' bilinear values is kept in
+// eight partial sums, tap k's value added to sum k mod 8, which are then
+// combined in one order (combine_sums): a single sum in grid order is one
+// chain of dependent additions, eight run side by side, eight taps at a time
+// with AVX2. With or without AVX2 the positions, values and sums are made by
+// the same operations: the same bits on every CPU, whatever the thread.
 struct PaddedGrid {
   const float* t;
   std::ptrdiff_t pitch;
   float x0, y0, xa, ya, xb, yb;
   int na, nb;
 };
+
+inline float combine_sums(const float s[8]) {
+  return ((s[0] + s[4]) + (s[2] + s[6])) + ((s[1] + s[5]) + (s[3] + s[7]));
+}
 
 // The bilinear value at texel position (x, y), x, y in (-kPad, n + kPad - 1):
 // truncation of x + 32 is floor(x) + 32.
@@ -334,12 +342,14 @@ inline float padded_tap(const float* t, std::ptrdiff_t pitch, float x, float y) 
 }
 
 __attribute__((target("default"))) float padded_grid_sum(const PaddedGrid& g) {
-  float sum = 0.0f, x0 = g.x0, y0 = g.y0;
-  for (int i = 0; i < g.na; ++i, x0 += g.xa, y0 += g.ya) {
-    float x = x0, y = y0;
-    for (int j = 0; j < g.nb; ++j, x += g.xb, y += g.yb) sum += padded_tap(g.t, g.pitch, x, y);
+  float sums[8] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+  const int n = g.na * g.nb;
+  for (int k = 0; k < n; ++k) {
+    const int i = k / g.nb, j = k - i * g.nb;
+    const float fi = static_cast<float>(i), fj = static_cast<float>(j);
+    sums[k & 7] += padded_tap(g.t, g.pitch, (g.x0 + fi * g.xa) + fj * g.xb, (g.y0 + fi * g.ya) + fj * g.yb);
   }
-  return sum;
+  return combine_sums(sums);
 }
 
 // Texels (p[at[k]], p[at[k] + 1]) for k = k0.. k0 + 7 as two vectors,
@@ -360,45 +370,45 @@ __attribute__((target("avx2"))) inline TexelPairs texel_pairs(const float* p, co
   return {_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0)), _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1))};
 }
 
-// With AVX2: the bilinear values of n taps (padded_tap) eight at a time,
-// with the same operations (no fused multiply-adds): the same bits. px and
-// py hold a multiple of 8 positions, all in the padding.
-__attribute__((target("avx2"))) void padded_taps(const float* t, std::ptrdiff_t pitch, const float* px,
-                                                 const float* py, int n, float* value) {
-  const __m256 k32 = _mm256_set1_ps(32.0f);
-  const __m256i k32i = _mm256_set1_epi32(32), row = _mm256_set1_epi32(static_cast<int>(pitch));
+// With AVX2: taps k0.. k0 + 7 in the eight lanes, their grid indices (i, j)
+// from k by a float product (exact: (k + 1/2) / nb is at least 1 / (2 nb)
+// from a whole number, far above the rounding of a product below 2^9),
+// their bilinear values by the operations of padded_tap (no fused
+// multiply-adds), each added to its lane's sum; lanes past the grid's last
+// tap take that tap's position (inside the padding) and keep their sums.
+__attribute__((target("avx2"))) float padded_grid_sum(const PaddedGrid& g) {
+  const int n = g.na * g.nb;
+  const __m256 k32 = _mm256_set1_ps(32.0f), half = _mm256_set1_ps(0.5f);
+  const __m256 inv_nb = _mm256_set1_ps(1.0f / static_cast<float>(g.nb));
+  const __m256 x0 = _mm256_set1_ps(g.x0), y0 = _mm256_set1_ps(g.y0), xa = _mm256_set1_ps(g.xa),
+               ya = _mm256_set1_ps(g.ya), xb = _mm256_set1_ps(g.xb), yb = _mm256_set1_ps(g.yb);
+  const __m256i k32i = _mm256_set1_epi32(32), row = _mm256_set1_epi32(static_cast<int>(g.pitch));
+  const __m256i nb = _mm256_set1_epi32(g.nb), count = _mm256_set1_epi32(n), last = _mm256_set1_epi32(n - 1);
+  const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   alignas(32) int at[8];
-  for (int k = 0; k < n; k += 8) {
-    const __m256 x = _mm256_load_ps(px + k), y = _mm256_load_ps(py + k);
+  __m256 sums = _mm256_setzero_ps();
+  for (int k0 = 0; k0 < n; k0 += 8) {
+    const __m256i k = _mm256_add_epi32(_mm256_set1_epi32(k0), lanes);
+    const __m256i kp = _mm256_min_epi32(k, last);
+    const __m256i i = _mm256_cvttps_epi32(_mm256_mul_ps(_mm256_add_ps(_mm256_cvtepi32_ps(kp), half), inv_nb));
+    const __m256i j = _mm256_sub_epi32(kp, _mm256_mullo_epi32(i, nb));
+    const __m256 fi = _mm256_cvtepi32_ps(i), fj = _mm256_cvtepi32_ps(j);
+    const __m256 x = _mm256_add_ps(_mm256_add_ps(x0, _mm256_mul_ps(fi, xa)), _mm256_mul_ps(fj, xb));
+    const __m256 y = _mm256_add_ps(_mm256_add_ps(y0, _mm256_mul_ps(fi, ya)), _mm256_mul_ps(fj, yb));
     const __m256i ix = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(x, k32)), k32i);
     const __m256i iy = _mm256_sub_epi32(_mm256_cvttps_epi32(_mm256_add_ps(y, k32)), k32i);
     const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(ix)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(iy));
     _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_add_epi32(_mm256_mullo_epi32(iy, row), ix));
-    const TexelPairs a = texel_pairs(t, at), b = texel_pairs(t + pitch, at);
+    const TexelPairs a = texel_pairs(g.t, at), b = texel_pairs(g.t + g.pitch, at);
     const __m256 top = _mm256_add_ps(a.first, _mm256_mul_ps(fx, _mm256_sub_ps(a.second, a.first)));
     const __m256 bottom = _mm256_add_ps(b.first, _mm256_mul_ps(fx, _mm256_sub_ps(b.second, b.first)));
-    _mm256_store_ps(value + k, _mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top))));
+    const __m256 value = _mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top)));
+    const __m256 inside = _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, k));
+    sums = _mm256_blendv_ps(sums, _mm256_add_ps(sums, value), inside);
   }
-}
-
-// With AVX2: the taps' positions made by the same walk, a run of whole rows
-// (at most kRun taps) at a time, their values by padded_taps, summed in grid
-// order.
-__attribute__((target("avx2"))) float padded_grid_sum(const PaddedGrid& g) {
-  constexpr int kRun = 256;
-  alignas(32) float px[kRun + 8], py[kRun + 8], value[kRun + 8];
-  float sum = 0.0f, x0 = g.x0, y0 = g.y0;
-  for (int i = 0; i < g.na;) {
-    int n = 0;
-    for (; i < g.na && n + g.nb <= kRun; ++i, x0 += g.xa, y0 += g.ya) {
-      float x = x0, y = y0;
-      for (int j = 0; j < g.nb; ++j, x += g.xb, y += g.yb, ++n) px[n] = x, py[n] = y;
-    }
-    for (int k = n; k % 8 != 0; ++k) px[k] = px[0], py[k] = py[0];  // values computed, not summed
-    padded_taps(g.t, g.pitch, px, py, n, value);
-    for (int k = 0; k < n; ++k) sum += value[k];
-  }
-  return sum;
+  alignas(32) float s[8];
+  _mm256_store_ps(s, sums);
+  return combine_sums(s);
 }
 
 }  // namespace
@@ -414,7 +424,8 @@ template <bool kRepeat>
 float FootprintFilter::grid_mean(const Level& l, Imath::V2f first, Imath::V2f step_a, Imath::V2f step_b, int na,
                                  int nb) const {
   static_assert(kPad >= kMaxSamples + 2 + 2 && kPad < 32, "the tap grid stays inside the padding");
-  static_assert(static_cast<int>(kMaxSamples * kMaxTapsPerTexel) <= 256, "a row of the grid fits a run");
+  static_assert(static_cast<int>(kMaxSamples * kMaxTapsPerTexel) * static_cast<int>(2 * kMaxTapsPerTexel + 0.5f) <= 512,
+                "the tap index's float product is exact");
   if (!kRepeat || !l.padded) {
     float sum = 0.0f;
     for (int i = 0; i < na; ++i)
