@@ -153,9 +153,10 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void receive
 // in the sonar's frame instead of the world's (key `unanchored`, the
 // pixel); +inf saturates (sqrt of intensity.max). Written without branches
 // (every pixel draws; the others keep their value) so that it vectorises,
-// cloned for AVX-512 and AVX2 (the same bits in every clone).
+// cloned for AVX-512 and AVX2 (the same bits in every clone). The loop is a
+// template inlined into the cloned function (clang does not clone templates).
 template <bool kNoisy>
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_echo(
+__attribute__((always_inline)) inline void add_echo_loop(
     std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
     const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
     float* __restrict re, float* __restrict im) {
@@ -174,14 +175,24 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_ech
   }
 }
 
-// Eight floats, loaded and stored at any float alignment. (The helpers are
-// inlined into the clones: no call passes a vector, whatever -Wpsabi says
-// of the baseline's ABI.)
-#pragma GCC diagnostic ignored "-Wpsabi"
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_echo(
+    bool noisy, std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
+    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
+    float* __restrict re, float* __restrict im) {
+  if (noisy)
+    add_echo_loop<true>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+  else
+    add_echo_loop<false>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+}
+
+// Eight floats, loaded and stored at any float alignment. The helpers take
+// and return vectors by reference, so that no call passes one by value: the
+// default clone's ABI (SSE2) has no 32-byte vector registers, which GCC
+// warns of (-Wpsabi) and clang refuses.
 typedef float v8 __attribute__((vector_size(32)));
 typedef float v8u __attribute__((vector_size(32), aligned(4), __may_alias__));
-inline v8 load8(const float* p) { return *reinterpret_cast<const v8u*>(p); }
-inline void store8(float* p, v8 v) { *reinterpret_cast<v8u*>(p) = v; }
+inline const v8u& load8(const float* p) { return *reinterpret_cast<const v8u*>(p); }
+inline void store8(float* p, const v8& v) { *reinterpret_cast<v8u*>(p) = v; }
 
 // Range pass of columns [c, c + 8 NV) of row r (offset `row`) into out:
 // out = sum over k of h_k in[row + k cols], the taps in increasing k from 0,
@@ -428,8 +439,8 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   // it shapes the echo).
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
   const float saturated = std::sqrt(static_cast<float>(d_.max_intensity));
-  (noisy ? add_echo<true> : add_echo<false>)(n, intensity.values.data(), buf.anchored.data(), buf.cell.data(),
-                                             scatterers, unanchored, saturated, buf.re.data(), buf.im.data());
+  add_echo(noisy, n, intensity.values.data(), buf.anchored.data(), buf.cell.data(), scatterers, unanchored,
+           saturated, buf.re.data(), buf.im.data());
   // Along range (rows), then across beams (columns), each plane apart, into
   // the blurred planes, which then take the place of re and im.
   const int kb = beam_radius_;
