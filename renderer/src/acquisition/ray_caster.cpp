@@ -600,8 +600,9 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         incidence[k] = std::min(c, 1.0f);
       }
       // Ng / |Ng| as Imath's normalisation computes it, but for normals so
-      // short that Imath scales them first (tiny_normal: redone per lane).
-      if (need_normal)
+      // short that Imath scales them first (tiny_normal: redone per lane),
+      // when the run keeps normals; else only shaded lanes need it, per lane.
+      if (request.normal)
         for (int k = 0; k < kPacket; ++k) {
           const float nx = hit.Ng_x[k], ny = hit.Ng_y[k], nz = hit.Ng_z[k];
           const float len = std::sqrt(nx * nx + ny * ny + nz * nz);
@@ -702,10 +703,11 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
         }
 
         const V3f dir(ray.dir_x[k], ray.dir_y[k], ray.dir_z[k]);
-        V3f ng(unit[0][k], unit[1][k], unit[2][k]);
         const bool tiny_normal = Impl::tiny(V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]));
-        if (tiny_normal) {
-          ng = V3f(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
+        V3f ng(hit.Ng_x[k], hit.Ng_y[k], hit.Ng_z[k]);
+        if (request.normal && !tiny_normal) {
+          ng = V3f(unit[0][k], unit[1][k], unit[2][k]);
+        } else {
           const float ng_len = ng.length();
           ng = ng_len > 0.0f ? ng / ng_len : V3f(0.0f, 0.0f, 1.0f);
         }
