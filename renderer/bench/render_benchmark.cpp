@@ -163,8 +163,9 @@ void BM_Stage(benchmark::State& state, const char* preset, Stage stage) {
   auto cast = [&](const sonar::Pose& pose, sonar::RayLayers& layers, sonar::EdgeRefinement& refinement) {
     caster.cast(pose, pattern, cast_request, layers);
     if (!refine) return;
-    sonar::find_depth_jumps(pattern, layers, sonar, sonar.edge_subdivisions, refinement);
-    caster.cast(pose, refinement.rays, cast_request, refinement.layers);
+    sonar::refine_depth_jumps(
+        pattern, layers, sonar, sonar.edge_subdivisions,
+        [&](const sonar::RayPattern& r, sonar::RayLayers& l) { caster.cast(pose, r, cast_request, l); }, refinement);
   };
   auto form = [&](const sonar::RayLayers& layers, const sonar::EdgeRefinement& refinement, sonar::IntensityImage& image,
                   sonar::EchoRecorder* echoes = nullptr) {

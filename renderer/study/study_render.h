@@ -105,17 +105,21 @@ inline Timing render_once(const RayCaster& caster, const Pose& pose, const Sonar
   caster.cast(pose, p, request, f.layers);
   double t1 = thread_ms(), refine_cast = 0.0;
   if (d.elevation_scheme == ElevationScheme::Footprint && d.edge_subdivisions > 1) {
-    find_depth_jumps(p, f.layers, d, d.edge_subdivisions, f.refinement);
-    const double s0 = thread_ms();
-    caster.cast(pose, f.refinement.rays, request, f.refinement.layers);
-    refine_cast = thread_ms() - s0;
+    refine_depth_jumps(
+        p, f.layers, d, d.edge_subdivisions,
+        [&](const RayPattern& r, RayLayers& l) {
+          const double s0 = thread_ms();
+          caster.cast(pose, r, request, l);
+          refine_cast += thread_ms() - s0;
+        },
+        f.refinement);
     form_image(p, f.layers, d, f.refinement, f.image, maps);
   } else {
     f.refinement = EdgeRefinement{};
     form_image(p, f.layers, d, f.image, maps);
   }
   const double t2 = thread_ms();
-  return {t2 - t0, t1 - t0 + refine_cast, t2 - t1 - refine_cast, p.size() + f.refinement.rays.size()};
+  return {t2 - t0, t1 - t0 + refine_cast, t2 - t1 - refine_cast, p.size() + f.refinement.sub_rays()};
 }
 
 // The minimum over repetitions (at least 3, at least min_seconds in all) is

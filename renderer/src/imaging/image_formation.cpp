@@ -242,6 +242,108 @@ class FootprintSplatter {
     }
   }
 
+  // Edge refinement by bisection (see refine_depth_jumps): at most `depth`
+  // steps, each casting the middle rays of the sub-intervals still holding
+  // a depth jump.
+  void refine(const std::vector<Imath::V2d>& column_axes, int depth, const CastRays& cast,
+              EdgeRefinement& out) const {
+    out.intervals.clear();
+    find_jumps(column_axes, out.intervals);
+    const std::size_t cols = static_cast<std::size_t>(pattern_.columns());
+    constexpr std::uint32_t kPattern = ~std::uint32_t{0};  // a SubRay level: a ray of the pattern
+    // A sub-interval still holding a jump: its interval, its ends, their
+    // elevations and (cos, sin) of those in the column's vertical plane.
+    struct Open {
+      std::uint32_t k;
+      SubRay upper, lower;
+      double phi_upper, phi_lower, c_upper, s_upper, c_lower, s_lower;
+    };
+    // Every sub-ray cast: its interval and elevation, to order them.
+    struct Cast {
+      std::uint32_t k;
+      double phi;
+      SubRay ray;
+    };
+    thread_local std::vector<Open> open, next;
+    thread_local std::vector<Cast> casts;
+    open.clear();
+    casts.clear();
+    for (std::size_t k = 0; k < out.intervals.size(); ++k) {
+      const std::uint32_t a = out.intervals[k], b = static_cast<std::uint32_t>(a + cols);
+      const double pa = pattern_.elevation_rad[a], pb = pattern_.elevation_rad[b];
+      open.push_back({static_cast<std::uint32_t>(k), {kPattern, a}, {kPattern, b}, pa, pb, std::cos(pa),
+                      std::sin(pa), std::cos(pb), std::sin(pb)});
+    }
+    const auto ray_of = [&](const SubRay& r, Ray& out_ray) {
+      if (r.level == kPattern) return set_ray(out_ray, r.index);
+      const EdgeRefinement::Level& level = out.levels[r.level];
+      sample_of(level.rays, level.layers, r.index, out_ray.s);
+      out_ray.P = plane_of(out_ray.s);
+    };
+    std::uint32_t level = 0;
+    for (; !open.empty() && static_cast<int>(level) < depth; ++level) {
+      if (out.levels.size() <= level) out.levels.emplace_back();
+      EdgeRefinement::Level& L = out.levels[level];
+      RayPattern& r = L.rays;
+      const std::size_t n = open.size();
+      r.beams = static_cast<int>(n);
+      r.azimuth_samples = 1;
+      r.rows = 1;
+      r.range_limit_m = pattern_.range_limit_m;
+      r.column_width_rad = pattern_.column_width_rad;
+      r.azimuth_rad.resize(n);
+      r.directions.resize(n);
+      r.elevation_rad.resize(n);
+      r.weight.assign(n, 0.0f);
+      r.elevation_lower_rad.resize(n);
+      r.elevation_upper_rad.resize(n);
+      for (std::size_t j = 0; j < n; ++j) {
+        const Open& o = open[j];
+        const std::size_t col = out.intervals[o.k] % cols;
+        const Imath::V2d& axis = column_axes[col];
+        // The bisector of the two ends' directions in the column's plane:
+        // exactly the middle elevation.
+        const double c = o.c_upper + o.c_lower, s = o.s_upper + o.s_lower, len = std::sqrt(c * c + s * s);
+        r.azimuth_rad[j] = pattern_.azimuth_rad[col];
+        r.directions[j] = Imath::V3f(Imath::V3d(c / len * axis.x, c / len * axis.y, s / len));
+        r.elevation_rad[j] = r.elevation_lower_rad[j] = r.elevation_upper_rad[j] =
+            static_cast<float>(0.5 * (o.phi_upper + o.phi_lower));
+      }
+      cast(r, L.layers);
+      check_layout(r, L.layers);
+      next.clear();
+      Ray upper, mid, lower;
+      for (std::size_t j = 0; j < n; ++j) {
+        const Open& o = open[j];
+        const SubRay m{level, static_cast<std::uint32_t>(j)};
+        const double phi = 0.5 * (o.phi_upper + o.phi_lower);
+        casts.push_back({o.k, phi, m});
+        if (static_cast<int>(level) + 1 >= depth) continue;
+        const Imath::V2d& axis = column_axes[out.intervals[o.k] % cols];
+        ray_of(o.upper, upper);
+        ray_of(m, mid);
+        ray_of(o.lower, lower);
+        const double c = o.c_upper + o.c_lower, s = o.s_upper + o.s_lower, len = std::sqrt(c * c + s * s);
+        if (classify(upper, mid, axis).join == Join::Jump)
+          next.push_back({o.k, o.upper, m, o.phi_upper, phi, o.c_upper, o.s_upper, c / len, s / len});
+        if (classify(mid, lower, axis).join == Join::Jump)
+          next.push_back({o.k, m, o.lower, phi, o.phi_lower, c / len, s / len, o.c_lower, o.s_lower});
+      }
+      std::swap(open, next);
+    }
+    out.levels.resize(level);
+    // Each interval's sub-rays from top (highest elevation) to bottom.
+    std::sort(casts.begin(), casts.end(),
+              [](const Cast& x, const Cast& y) { return x.k != y.k ? x.k < y.k : x.phi > y.phi; });
+    out.order.resize(casts.size());
+    out.first.assign(out.intervals.size() + 1, 0);
+    for (std::size_t i = 0; i < casts.size(); ++i) {
+      out.order[i] = casts[i].ray;
+      ++out.first[casts[i].k + 1];
+    }
+    for (std::size_t k = 0; k < out.intervals.size(); ++k) out.first[k + 1] += out.first[k];
+  }
+
  private:
   // Normals within ~1.1 degrees and plane distances within 1e-3 count as one
   // plane: far above the float noise of the layers, far below any real edge
@@ -569,16 +671,18 @@ class FootprintSplatter {
   // between them, each adjacent pair integrated as above.
   void integrate_refined(const EdgeRefinement& r, std::size_t k, const Ray& a, const Ray& b, const Imath::V2d& axis,
                          int beam) {
-    const std::size_t cols = r.intervals.size();
     // The sub-rays are written in turn into two slots: `prev` stays intact.
     Ray slots[2];
     const Ray* prev = &a;
-    for (int j = 0; j <= r.rays.rows; ++j) {
+    const std::uint32_t end = r.first[k + 1];
+    for (std::uint32_t j = r.first[k]; j <= end; ++j) {
       const Ray* next = &b;
-      if (j < r.rays.rows) {
+      if (j < end) {
         Ray& n = slots[j & 1];
+        const SubRay& sub = r.order[j];
+        const EdgeRefinement::Level& level = r.levels[sub.level];
         Sample& s = n.s;
-        sample_of(r.rays, r.layers, static_cast<std::size_t>(j) * cols + k, s);
+        sample_of(level.rays, level.layers, sub.index, s);
         const double f = (a.s.phi - s.phi) / (a.s.phi - b.s.phi);
         s.density = a.s.density + f * (b.s.density - a.s.density);
         n.P = plane_of(s);
@@ -621,7 +725,15 @@ void form(const RayPattern& pattern, const RayLayers& layers, const SonarDescrip
   if (echoes) echoes->begin(out.rows, out.cols);
 
   if (d.elevation_scheme == ElevationScheme::Footprint) {
-    if (refinement) check_layout(refinement->rays, refinement->layers);  // cast with the same request
+    if (refinement) {  // cast with the same request
+      if (refinement->first.size() != refinement->intervals.size() + 1 ||
+          refinement->first.back() != refinement->order.size())
+        throw std::invalid_argument("form_image: edge refinement's sub-ray lists do not match its intervals");
+      for (const EdgeRefinement::Level& level : refinement->levels) check_layout(level.rays, level.layers);
+      for (const SubRay& r : refinement->order)
+        if (r.level >= refinement->levels.size() || r.index >= refinement->levels[r.level].rays.size())
+          throw std::invalid_argument("form_image: edge refinement names a sub-ray it has not cast");
+    }
     if (echoes)
       FootprintSplatter<true>(pattern, layers, d, &sums, maps, echoes).run(column_axes(pattern), refinement);
     else
@@ -650,51 +762,19 @@ void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarD
   form(pattern, layers, d, out, &refinement, maps, echoes);
 }
 
-void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                      int subdivisions, EdgeRefinement& out) {
+void refine_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
+                        int subdivisions, const CastRays& cast, EdgeRefinement& out) {
   out.intervals.clear();
-  if (d.elevation_scheme == ElevationScheme::Footprint && subdivisions > 1 && pattern.rows > 1) {
-    check_layout(pattern, layers);
-    FootprintSplatter<false>(pattern, layers, d, nullptr, nullptr).find_jumps(column_axes(pattern), out.intervals);
+  out.order.clear();
+  out.first.assign(1, 0);
+  if (d.elevation_scheme != ElevationScheme::Footprint || subdivisions <= 1 || pattern.rows <= 1) {
+    out.levels.clear();
+    return;
   }
-  // The sub-rays: row j of column k at the j-th of subdivisions - 1 equal
-  // steps between interval k's two rays, in that column's azimuth.
-  RayPattern& r = out.rays;
-  const std::size_t n = out.intervals.size();
-  r.beams = static_cast<int>(n);
-  r.azimuth_samples = 1;
-  r.rows = n ? subdivisions - 1 : 0;
-  r.range_limit_m = pattern.range_limit_m;
-  r.column_width_rad = pattern.column_width_rad;
-  r.azimuth_rad.resize(n);
-  r.directions.resize(r.size());
-  r.elevation_rad.resize(r.size());
-  r.weight.assign(r.size(), 0.0f);
-  r.elevation_lower_rad.resize(r.size());
-  r.elevation_upper_rad.resize(r.size());
-  const int cols = pattern.columns();
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t a = out.intervals[k];
-    const double theta = pattern.azimuth_rad[a % static_cast<std::size_t>(cols)];
-    r.azimuth_rad[k] = static_cast<float>(theta);
-    const double cos_theta = std::cos(theta), sin_theta = std::sin(theta);
-    const double phi_a = pattern.elevation_rad[a], phi_b = pattern.elevation_rad[a + static_cast<std::size_t>(cols)];
-    const double step = (phi_b - phi_a) / subdivisions;
-    // (cos, sin) of the sub-rays' elevations by rotating through the equal
-    // steps: two library calls per interval instead of two per sub-ray; the
-    // drift over the at most 1024 steps stays below 1e-12, far under float precision.
-    const double cos_step = std::cos(step), sin_step = std::sin(step);
-    double c = std::cos(phi_a), s = std::sin(phi_a);
-    for (int j = 0; j < r.rows; ++j) {
-      const double c_next = c * cos_step - s * sin_step;
-      s = s * cos_step + c * sin_step;
-      c = c_next;
-      const std::size_t i = static_cast<std::size_t>(j) * n + k;
-      const double phi = phi_a + (j + 1) * step;
-      r.directions[i] = Imath::V3f(Imath::V3d(c * cos_theta, c * sin_theta, s).normalized());
-      r.elevation_rad[i] = r.elevation_lower_rad[i] = r.elevation_upper_rad[i] = static_cast<float>(phi);
-    }
-  }
+  check_layout(pattern, layers);
+  int depth = 0;  // ceil(log2 subdivisions)
+  while ((1 << depth) < subdivisions) ++depth;
+  FootprintSplatter<false>(pattern, layers, d, nullptr, nullptr).refine(column_axes(pattern), depth, cast, out);
 }
 
 }  // namespace sonar

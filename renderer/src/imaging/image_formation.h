@@ -1,6 +1,7 @@
 #pragma once
 // Image formation (paper II.B, eq. 2-3): per-ray layers -> M x Nb intensity.
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "acquisition/ray_layers.h"
@@ -75,21 +76,40 @@ void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarD
 // Edge refinement for the footprint scheme. Footprint splatting is exact on
 // planes and across creases; at a depth jump (an occluding edge, a shadow,
 // a hit next to a miss) it can only halve the interval between the two rays,
-// an error of the order of the ray spacing. Casting `subdivisions - 1` extra
-// rays inside each such interval divides that error by `subdivisions`, for a
-// few extra rays per edge and column:
+// an error of the order of the ray spacing. Refinement locates the jump by
+// bisection: a ray is cast at the middle of the interval, and of the two
+// halves only those still holding a jump are halved again, down to 1 / 2^D
+// of the interval for D = ceil(log2 subdivisions). The error is divided by
+// at least `subdivisions` (the jump sits in a sub-interval that narrow), for
+// D extra rays per jump where uniform sub-rays would take 2^D - 1: the
+// halves that lie on one plane or meet at a crease are exact whole.
 //   caster.cast(pose, pattern, request, layers);
-//   find_depth_jumps(pattern, layers, d, 16, refinement);
-//   caster.cast(pose, refinement.rays, request, refinement.layers);
+//   refine_depth_jumps(pattern, layers, d, 64,
+//                      [&](const RayPattern& r, RayLayers& l) { caster.cast(pose, r, request, l); }, refinement);
 //   form_image(pattern, layers, d, refinement, image);
-struct EdgeRefinement {
-  std::vector<std::uint32_t> intervals;  // per refined interval: its upper ray (row, col) of the pattern
-  RayPattern rays;                       // column k = interval k, rows = the sub-rays from top to bottom
-  RayLayers layers;                      // the caller casts `rays` into these (same LayerRequest)
+// A sub-ray of a refinement: ray `index` of the cast of bisection step `level`.
+struct SubRay {
+  std::uint32_t level = 0, index = 0;
 };
-// Fills `out.intervals` and `out.rays` (empty unless d uses the footprint scheme and subdivisions > 1).
-void find_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
-                      int subdivisions, EdgeRefinement& out);
+struct EdgeRefinement {
+  // The rays cast at one bisection step (one row: column j = ray j) and their layers.
+  struct Level {
+    RayPattern rays;
+    RayLayers layers;
+  };
+  std::vector<std::uint32_t> intervals;  // per refined interval: its upper ray (row, col) of the pattern, row-major
+  // Interval k's sub-rays from top to bottom: order[first[k]] .. order[first[k + 1] - 1].
+  std::vector<std::uint32_t> first;
+  std::vector<SubRay> order;
+  std::vector<Level> levels;  // one per bisection step taken
+  std::size_t sub_rays() const { return order.size(); }
+};
+// Casts `rays` into `layers` (with the LayerRequest the pattern was cast with).
+using CastRays = std::function<void(const RayPattern& rays, RayLayers& layers)>;
+// Fills `out` (no intervals unless d uses the footprint scheme and subdivisions > 1),
+// calling `cast` once per bisection step.
+void refine_depth_jumps(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
+                        int subdivisions, const CastRays& cast, EdgeRefinement& out);
 void form_image(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
                 const EdgeRefinement& refinement, IntensityImage& out, const ReflectivityMaps* maps = nullptr,
                 EchoRecorder* echoes = nullptr);

@@ -54,8 +54,10 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   if (refine_edges_) {
     // Footprint splatting is exact on planes; only the elevation intervals
     // across depth jumps are cast again, finer.
-    find_depth_jumps(pattern_, b.rays, sonar_, sonar_.edge_subdivisions, b.refinement);
-    caster_.cast(pose, b.refinement.rays, request_, b.refinement.layers);
+    refine_depth_jumps(
+        pattern_, b.rays, sonar_, sonar_.edge_subdivisions,
+        [&](const RayPattern& rays, RayLayers& layers) { caster_.cast(pose, rays, request_, layers); },
+        b.refinement);
     form_image(pattern_, b.rays, sonar_, b.refinement, b.intensity, maps(), echoes);
   } else {
     form_image(pattern_, b.rays, sonar_, b.intensity, maps(), echoes);

@@ -132,9 +132,10 @@ struct SonarDescription {
   // (JSON: intensity.gamma). Sonars encode echo power with gamma 0.5, the amplitude.
   double gamma = 1.0;
   ElevationScheme elevation_scheme = ElevationScheme::Paper;
-  // Footprint scheme only: each elevation interval across a depth jump (an
-  // occluding edge, a shadow, a hit next to a miss) is re-cast with this many
-  // sub-intervals, dividing the error at edges by it; 1 = no refinement. 1..1024.
+  // Footprint scheme only: a depth jump (an occluding edge, a shadow, a hit
+  // next to a miss) between two rays is located by bisection to within
+  // 1 / 2^ceil(log2 n) of their interval, dividing the error at edges by at
+  // least n, for ceil(log2 n) extra rays per jump; 1 = no refinement. 1..1024.
   int edge_subdivisions = 1;
   BeamPattern beam_pattern = BeamPattern::Uniform;
   // Sinc pattern: the elevation beam's full width at half power (degrees,

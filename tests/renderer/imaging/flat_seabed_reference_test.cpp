@@ -278,57 +278,146 @@ TEST(FootprintSplatting, CreaseBetweenTwoSurfacesIsExact) {
 }
 
 // The step again, its edge at phi_e, 30 % of the way from ray 7 to ray 8:
-// halving the interval misplaces 0.2 ray spacings of elevation; 16 sub-rays
-// bring that to 0.019 (the edge lies in the sub-interval [0.25, 0.3125]).
-TEST(EdgeRefinement, SubRaysLocateADepthJump) {
+// halving the interval misplaces 0.2 ray spacings of elevation. Bisection
+// with 16 subdivisions casts 4 rays, at 1/2, 1/4, 3/8 and 5/16 of the
+// interval (each in the half still holding the jump), and halves the last
+// sub-interval [1/4, 5/16] holding it: the image is then exactly the image
+// of a step whose edge sits at 9/32 of the interval, 0.019 ray spacings off.
+TEST(EdgeRefinement, BisectionLocatesADepthJump) {
   SonarDescription d = one_beam_footprint(16);
   const RayPattern p = make_ray_pattern(d);
   const double t = 30.0 * study::kRad, E = 14.0 * study::kRad, h_far = 1.5, h_near = 0.8;
-  const double phi_e = p.elevation_rad[7] + 0.3 * (p.elevation_rad[8] - p.elevation_rad[7]);
+  const double phi_7 = p.elevation_rad[7], phi_8 = p.elevation_rad[8];
+  const double phi_e = phi_7 + 0.3 * (phi_8 - phi_7);
   RayLayers layers;
   synthesize_step(p, d, phi_e, layers);
 
-  // theta = 0: R = h / sin(t - phi), L = sin(t - phi).
+  // theta = 0: R = h / sin(t - phi), L = sin(t - phi); the near plane below the edge.
+  const auto exact_with_edge = [&](double edge) {
+    std::vector<double> exact(512, 0.0);
+    const double w = 5.0 / 512;
+    for (int m = 1; m <= 512; ++m) {
+      for (const auto& [h, lo, hi] : {std::tuple{h_near, -E / 2, edge}, std::tuple{h_far, edge, E / 2}}) {
+        const auto phi = [&, h = h, lo = lo, hi = hi](double e) {
+          return std::clamp(t - std::asin(std::min(1.0, h / e)), lo, hi);
+        };
+        exact[static_cast<std::size_t>(512 - m)] += (std::cos(t - phi(m * w)) - std::cos(t - phi((m - 1) * w))) / E;
+      }
+    }
+    return exact;
+  };
+
+  int casts = 0;
+  const CastRays cast = [&](const RayPattern& rays, RayLayers& out) {
+    ++casts;
+    ASSERT_EQ(rays.rows, 1);
+    ASSERT_EQ(rays.columns(), 1);  // one sub-interval holds the jump at each step
+    synthesize_step(rays, d, phi_e, out);
+  };
+  EdgeRefinement refinement;
+  refine_depth_jumps(p, layers, d, 16, cast, refinement);
+  EXPECT_EQ(casts, 4);
+  ASSERT_EQ(refinement.intervals.size(), 1u);
+  EXPECT_EQ(refinement.intervals[0], 7u);  // the interval between rows 7 and 8 of the only column
+  ASSERT_EQ(refinement.sub_rays(), 4u);
+  ASSERT_EQ(refinement.first, (std::vector<std::uint32_t>{0, 4}));
+  const double top_to_bottom[] = {0.25, 0.3125, 0.375, 0.5};  // fractions of the interval from ray 7
+  for (std::size_t j = 0; j < 4; ++j) {
+    const SubRay& r = refinement.order[j];
+    const RayPattern& rays = refinement.levels[r.level].rays;
+    EXPECT_NEAR(rays.elevation_rad[r.index], phi_7 + top_to_bottom[j] * (phi_8 - phi_7), 1e-7);
+    EXPECT_NEAR(std::asin(rays.directions[r.index].z), rays.elevation_rad[r.index], 1e-6);
+  }
+  IntensityImage coarse, refined;
+  form_image(p, layers, d, coarse);
+  form_image(p, layers, d, refinement, refined);
+  ASSERT_TRUE(all_finite(refined));
+  const std::vector<double> exact = exact_with_edge(phi_e);
+  const double e_coarse = relative_l2(coarse, exact), e_refined = relative_l2(refined, exact);
+  EXPECT_GT(e_coarse, 1e-3);
+  EXPECT_LT(e_refined, e_coarse / 8);
+  EXPECT_LT(relative_l2(refined, exact_with_edge(phi_7 + 9.0 / 32 * (phi_8 - phi_7))), 1e-5);
+  // The same with 9 .. 16 subdivisions (4 steps); 17 takes a fifth.
+  refine_depth_jumps(p, layers, d, 9, cast, refinement);
+  EXPECT_EQ(refinement.sub_rays(), 4u);
+  casts = 0;
+  refine_depth_jumps(p, layers, d, 17, cast, refinement);
+  EXPECT_EQ(casts, 5);
+
+  // A refinement that does not match what it claims is refused.
+  EdgeRefinement broken = refinement;
+  broken.order.back().index = 7;
+  EXPECT_THROW(form_image(p, layers, d, broken, refined), std::invalid_argument);
+
+  // Planes and creases are exact already: nothing to refine there.
+  RayLayers flat;
+  study::synthesize_flat_seabed_layers(p, FlatSeabed{}, layers_needed(d), flat);
+  casts = 0;
+  refine_depth_jumps(p, flat, d, 16, cast, refinement);
+  EXPECT_TRUE(refinement.intervals.empty());
+  EXPECT_EQ(refinement.sub_rays(), 0u);
+  EXPECT_EQ(casts, 0);
+  // Other schemes never refine.
+  d.elevation_scheme = ElevationScheme::Paper;
+  refine_depth_jumps(p, layers, d, 16, cast, refinement);
+  EXPECT_TRUE(refinement.intervals.empty());
+  EXPECT_EQ(casts, 0);
+}
+
+// Two jumps in one interval: between rays 7 and 8, at the fractions f of
+// the interval from ray 7, the far seabed (h = 1.5 m) above f = 0.3, a near
+// plane (0.8 m) down to f = 0.6, a middle one (1.1 m) below. Both halves are
+// followed; each jump is located as a lone one would be, and the image is
+// exactly that of edges at the middles of the last sub-intervals holding
+// them: [1/4, 5/16] and [9/16, 5/8].
+TEST(EdgeRefinement, BisectionFollowsEveryJumpOfAnInterval) {
+  const SonarDescription d = one_beam_footprint(16);
+  const RayPattern p = make_ray_pattern(d);
+  const double t = 30.0 * study::kRad, E = 14.0 * study::kRad;
+  const double phi_7 = p.elevation_rad[7], phi_8 = p.elevation_rad[8];
+  const auto at = [&](double f) { return phi_7 + f * (phi_8 - phi_7); };
+  const auto synthesize = [&](const RayPattern& rays, RayLayers& out) {
+    study::synthesize_flat_seabed_layers(rays, FlatSeabed{}, layers_needed(d), out);
+    for (const auto& [h, f_top, f_bottom] : {std::tuple{0.8, 0.3, 0.6}, std::tuple{1.1, 0.6, 1e9}}) {
+      FlatSeabed plane;
+      plane.altitude_m = h;
+      RayLayers l;
+      study::synthesize_flat_seabed_layers(rays, plane, layers_needed(d), l);
+      for (std::size_t i = 0; i < rays.size(); ++i) {
+        const double f = (rays.elevation_rad[i] - phi_7) / (phi_8 - phi_7);
+        if (f >= f_top && f < f_bottom) out.range[i] = l.range[i], out.incidence[i] = l.incidence[i];
+      }
+    }
+  };
+  RayLayers layers;
+  synthesize(p, layers);
+  EdgeRefinement refinement;
+  refine_depth_jumps(p, layers, d, 16, synthesize, refinement);
+  ASSERT_EQ(refinement.intervals.size(), 1u);
+  EXPECT_EQ(refinement.intervals[0], 7u);
+  std::vector<double> fractions;
+  for (std::uint32_t j = refinement.first[0]; j < refinement.first[1]; ++j) {
+    const SubRay& r = refinement.order[j];
+    fractions.push_back((refinement.levels[r.level].rays.elevation_rad[r.index] - phi_7) / (phi_8 - phi_7));
+  }
+  const std::vector<double> expected = {0.25, 0.3125, 0.375, 0.5, 0.5625, 0.625, 0.75};
+  ASSERT_EQ(fractions.size(), expected.size());
+  for (std::size_t j = 0; j < expected.size(); ++j) EXPECT_NEAR(fractions[j], expected[j], 1e-5) << j;
+
+  // theta = 0: R = h / sin(t - phi), L = sin(t - phi) on each plane's band of elevations.
+  const double e1 = at(9.0 / 32), e2 = at(19.0 / 32);
   std::vector<double> exact(512, 0.0);
   const double w = 5.0 / 512;
-  for (int m = 1; m <= 512; ++m) {
-    for (const auto& [h, lo, hi] : {std::tuple{h_near, -E / 2, phi_e}, std::tuple{h_far, phi_e, E / 2}}) {
+  for (int m = 1; m <= 512; ++m)
+    for (const auto& [h, lo, hi] : {std::tuple{1.5, e1, E / 2}, std::tuple{0.8, e2, e1}, std::tuple{1.1, -E / 2, e2}}) {
       const auto phi = [&, h = h, lo = lo, hi = hi](double e) {
         return std::clamp(t - std::asin(std::min(1.0, h / e)), lo, hi);
       };
       exact[static_cast<std::size_t>(512 - m)] += (std::cos(t - phi(m * w)) - std::cos(t - phi((m - 1) * w))) / E;
     }
-  }
-
-  EdgeRefinement refinement;
-  find_depth_jumps(p, layers, d, 16, refinement);
-  ASSERT_EQ(refinement.intervals.size(), 1u);
-  EXPECT_EQ(refinement.intervals[0], 7u);  // the interval between rows 7 and 8 of the only column
-  ASSERT_EQ(refinement.rays.rows, 15);
-  ASSERT_EQ(refinement.rays.columns(), 1);
-  for (int j = 0; j < 15; ++j)
-    EXPECT_NEAR(refinement.rays.elevation_rad[j], p.elevation_rad[7] + (j + 1) * (p.elevation_rad[8] - p.elevation_rad[7]) / 16, 1e-7);
-  IntensityImage coarse, refined;
-  EXPECT_THROW(form_image(p, layers, d, refinement, refined), std::invalid_argument);  // sub-rays not cast yet
-  synthesize_step(refinement.rays, d, phi_e, refinement.layers);
-
-  form_image(p, layers, d, coarse);
+  IntensityImage refined;
   form_image(p, layers, d, refinement, refined);
-  ASSERT_TRUE(all_finite(refined));
-  const double e_coarse = relative_l2(coarse, exact), e_refined = relative_l2(refined, exact);
-  EXPECT_GT(e_coarse, 1e-3);
-  EXPECT_LT(e_refined, e_coarse / 8);
-
-  // Planes and creases are exact already: nothing to refine there.
-  RayLayers flat;
-  study::synthesize_flat_seabed_layers(p, FlatSeabed{}, layers_needed(d), flat);
-  find_depth_jumps(p, flat, d, 16, refinement);
-  EXPECT_TRUE(refinement.intervals.empty());
-  EXPECT_EQ(refinement.rays.size(), 0u);
-  // Other schemes never refine.
-  d.elevation_scheme = ElevationScheme::Paper;
-  find_depth_jumps(p, layers, d, 16, refinement);
-  EXPECT_TRUE(refinement.intervals.empty());
+  EXPECT_LT(relative_l2(refined, exact), 1e-5);
 }
 
 TEST(FootprintSplatting, OneBeamOneRay) {

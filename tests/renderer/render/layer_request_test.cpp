@@ -53,9 +53,13 @@ std::vector<std::uint8_t> form(const RayCaster& caster, std::size_t mesh_count, 
   IntensityImage image;
   if (d.elevation_scheme == ElevationScheme::Footprint && d.edge_subdivisions > 1) {
     EdgeRefinement refinement;
-    find_depth_jumps(pattern, layers, d, d.edge_subdivisions, refinement);
-    caster.cast(pose, refinement.rays, request, refinement.layers);
-    if (spoilt) spoil(spoilt, refinement.layers);
+    refine_depth_jumps(
+        pattern, layers, d, d.edge_subdivisions,
+        [&](const RayPattern& r, RayLayers& l) {
+          caster.cast(pose, r, request, l);
+          if (spoilt) spoil(spoilt, l);
+        },
+        refinement);
     form_image(pattern, layers, d, refinement, image, maps, recorder);
   } else {
     form_image(pattern, layers, d, image, maps, recorder);
