@@ -251,11 +251,13 @@ class FootprintSplatter {
     find_jumps(column_axes, out.intervals);
     const std::size_t cols = static_cast<std::size_t>(pattern_.columns());
     constexpr std::uint32_t kPattern = ~std::uint32_t{0};  // a SubRay level: a ray of the pattern
-    // A sub-interval still holding a jump: its interval, its ends, their
-    // elevations and (cos, sin) of those in the column's vertical plane.
+    // A sub-interval still holding a jump: its interval, its ends (as
+    // SubRays and as rays), their elevations and (cos, sin) of those in the
+    // column's vertical plane.
     struct Open {
       std::uint32_t k;
       SubRay upper, lower;
+      Ray ray_upper, ray_lower;
       double phi_upper, phi_lower, c_upper, s_upper, c_lower, s_lower;
     };
     // Every sub-ray cast: its interval and elevation, to order them.
@@ -266,20 +268,20 @@ class FootprintSplatter {
     };
     thread_local std::vector<Open> open, next;
     thread_local std::vector<Cast> casts;
-    open.clear();
+    open.resize(out.intervals.size());
     casts.clear();
     for (std::size_t k = 0; k < out.intervals.size(); ++k) {
       const std::uint32_t a = out.intervals[k], b = static_cast<std::uint32_t>(a + cols);
       const double pa = pattern_.elevation_rad[a], pb = pattern_.elevation_rad[b];
-      open.push_back({static_cast<std::uint32_t>(k), {kPattern, a}, {kPattern, b}, pa, pb, std::cos(pa),
-                      std::sin(pa), std::cos(pb), std::sin(pb)});
+      Open& o = open[k];
+      o.k = static_cast<std::uint32_t>(k);
+      o.upper = {kPattern, a};
+      o.lower = {kPattern, b};
+      set_ray(o.ray_upper, a);
+      set_ray(o.ray_lower, b);
+      o.phi_upper = pa, o.phi_lower = pb;
+      o.c_upper = std::cos(pa), o.s_upper = std::sin(pa), o.c_lower = std::cos(pb), o.s_lower = std::sin(pb);
     }
-    const auto ray_of = [&](const SubRay& r, Ray& out_ray) {
-      if (r.level == kPattern) return set_ray(out_ray, r.index);
-      const EdgeRefinement::Level& level = out.levels[r.level];
-      sample_of(level.rays, level.layers, r.index, out_ray.s);
-      out_ray.P = plane_of(out_ray.s);
-    };
     std::uint32_t level = 0;
     for (; !open.empty() && static_cast<int>(level) < depth; ++level) {
       if (out.levels.size() <= level) out.levels.emplace_back();
@@ -311,37 +313,43 @@ class FootprintSplatter {
       }
       cast(r, L.layers);
       check_layout(r, L.layers);
+      const bool last = static_cast<int>(level) + 1 >= depth;
       next.clear();
-      Ray upper, mid, lower;
+      Ray mid;
       for (std::size_t j = 0; j < n; ++j) {
         const Open& o = open[j];
         const SubRay m{level, static_cast<std::uint32_t>(j)};
         const double phi = 0.5 * (o.phi_upper + o.phi_lower);
         casts.push_back({o.k, phi, m});
-        if (static_cast<int>(level) + 1 >= depth) continue;
+        if (last) continue;
         const Imath::V2d& axis = column_axes[out.intervals[o.k] % cols];
-        ray_of(o.upper, upper);
-        ray_of(m, mid);
-        ray_of(o.lower, lower);
+        sample_of(r, L.layers, j, mid.s);
+        mid.P = plane_of(mid.s);
         const double c = o.c_upper + o.c_lower, s = o.s_upper + o.s_lower, len = std::sqrt(c * c + s * s);
-        if (classify(upper, mid, axis).join == Join::Jump)
-          next.push_back({o.k, o.upper, m, o.phi_upper, phi, o.c_upper, o.s_upper, c / len, s / len});
-        if (classify(mid, lower, axis).join == Join::Jump)
-          next.push_back({o.k, m, o.lower, phi, o.phi_lower, c / len, s / len, o.c_lower, o.s_lower});
+        if (classify(o.ray_upper, mid, axis).join == Join::Jump)
+          next.push_back({o.k, o.upper, m, o.ray_upper, mid, o.phi_upper, phi, o.c_upper, o.s_upper, c / len, s / len});
+        if (classify(mid, o.ray_lower, axis).join == Join::Jump)
+          next.push_back({o.k, m, o.lower, mid, o.ray_lower, phi, o.phi_lower, c / len, s / len, o.c_lower, o.s_lower});
       }
       std::swap(open, next);
     }
     out.levels.resize(level);
-    // Each interval's sub-rays from top (highest elevation) to bottom.
-    std::sort(casts.begin(), casts.end(),
-              [](const Cast& x, const Cast& y) { return x.k != y.k ? x.k < y.k : x.phi > y.phi; });
-    out.order.resize(casts.size());
+    // Each interval's sub-rays from top (highest elevation) to bottom: by
+    // interval, then by elevation within each (a few each: insertion).
     out.first.assign(out.intervals.size() + 1, 0);
-    for (std::size_t i = 0; i < casts.size(); ++i) {
-      out.order[i] = casts[i].ray;
-      ++out.first[casts[i].k + 1];
-    }
+    for (const Cast& c : casts) ++out.first[c.k + 1];
     for (std::size_t k = 0; k < out.intervals.size(); ++k) out.first[k + 1] += out.first[k];
+    thread_local std::vector<std::uint32_t> fill;
+    fill.assign(out.first.begin(), out.first.end() - 1);
+    thread_local std::vector<double> phis;
+    phis.resize(casts.size());
+    out.order.resize(casts.size());
+    for (const Cast& c : casts) {
+      std::uint32_t j = fill[c.k]++;
+      for (; j > out.first[c.k] && phis[j - 1] < c.phi; --j) out.order[j] = out.order[j - 1], phis[j] = phis[j - 1];
+      out.order[j] = c.ray;
+      phis[j] = c.phi;
+    }
   }
 
  private:
