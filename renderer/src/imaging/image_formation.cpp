@@ -206,6 +206,9 @@ class FootprintSplatter {
     std::size_t next_refined = 0;
     const std::size_t refined = refinement ? refinement->intervals.size() : 0;
     Rows& rays = first_rows();
+    thread_local std::vector<PlaneRun> runs;
+    runs.resize(static_cast<std::size_t>(cols));
+    for (PlaneRun& r : runs) r.open = false;
     for (int row = 0; row + 1 < pattern_.rows; ++row) {
       const std::size_t base = static_cast<std::size_t>(row) * cols;
       for (int col = 0; col < cols; ++col) {
@@ -214,14 +217,28 @@ class FootprintSplatter {
         const Imath::V2d& axis = column_axes[static_cast<std::size_t>(col)];
         const Ray& ra = rays.upper[static_cast<std::size_t>(col)];
         Ray& rb = rays.lower[static_cast<std::size_t>(col)];
+        PlaneRun& run = runs[static_cast<std::size_t>(col)];
         set_ray(rb, a + cols);
-        if (next_refined < refined && refinement->intervals[next_refined] == a)
+        if (next_refined < refined && refinement->intervals[next_refined] == a) {
+          close(run, axis, beam);
           integrate_refined(*refinement, next_refined++, ra, rb, axis, beam);
-        else if (ra.s.hit || rb.s.hit)
-          integrate(ra, rb, classify(ra, rb, axis), axis, beam);
+        } else if (ra.s.hit || rb.s.hit) {
+          const Interval iv = classify(ra, rb, axis);
+          if (iv.join != Join::Plane) {
+            close(run, axis, beam);
+            integrate(ra, rb, iv, axis, beam);
+          } else if (!extend(run, ra, rb, iv, axis)) {
+            close(run, axis, beam);
+            open(run, ra, rb, iv, axis);
+          }
+        } else {
+          close(run, axis, beam);
+        }
       }
       std::swap(rays.upper, rays.lower);
     }
+    for (int col = 0; col < cols; ++col)
+      close(runs[static_cast<std::size_t>(col)], column_axes[static_cast<std::size_t>(col)], beam_of(col));
   }
 
   // The depth jumps, in the order run() visits intervals.
@@ -673,6 +690,92 @@ class FootprintSplatter {
         return;
       }
     }
+  }
+
+  // Consecutive intervals of one column on one plane, integrated as one:
+  // the same integral (splatting is exact on a plane) with one footprint
+  // mean per bin instead of one per interval and bin, where the intervals
+  // agree on everything splatting reads: the plane, the slowly varying
+  // part of the energy density (kappa), and for a textured run the texture
+  // coordinates and their azimuth derivatives, affine along the run as they
+  // are on one planar projection (a UV seam, a change of scale, smooth
+  // shading or a beam pattern that varies kappa end the run there).
+  struct PlaneRun {
+    bool open = false, textured = false;
+    Ray start, end;
+    RayPlane plane;  // the common plane of its first interval
+    double kappa = 0.0;  // its first interval's (textured: without the reflectivity)
+    double s_start = 0.0, s_end = 0.0;  // the ends' distances along the plane's line in the column's plane
+  };
+  static constexpr double kRunNormal = 5e-9;  // 1 - cos of the angle between two planes' normals
+  static constexpr double kRunPlane = 1e-5;   // relative difference of their distances
+  static constexpr double kRunKappa = 1e-6;   // relative difference of two intervals' kappa
+  static constexpr float kRunAffine = 1e-3f;  // texture coordinates off the run's line (see extend())
+
+  // The interval's kappa as integrate() takes it for a Plane join.
+  double plane_kappa(const Ray& ra, const Ray& rb, const RayPlane& P, bool textured) const {
+    const Sample &a = ra.s, &b = rb.s;
+    const double ca = a.dir.dot(P.m), cb = b.dir.dot(P.m);
+    return textured ? 0.5 * (a.density * a.shade / ca + b.density * b.shade / cb)
+                    : 0.5 * (kappa(a, ca) + kappa(b, cb));
+  }
+  // Signed distance of a ray's hit along the line where the plane cuts the column's vertical plane.
+  static double along_line(const Sample& s, const RayPlane& P, const Imath::V2d& axis) {
+    const double u = P.m.x * axis.x + P.m.y * axis.y, v = P.m.z;
+    const double h = s.dir.x * axis.x + s.dir.y * axis.y;
+    return s.range * (s.dir.z * u - h * v);
+  }
+  void open(PlaneRun& run, const Ray& ra, const Ray& rb, const Interval& iv, const Imath::V2d& axis) const {
+    run.open = true;
+    run.start = ra;
+    run.end = rb;
+    run.plane = iv.A;
+    run.textured = textured_between(ra.s, rb.s);
+    run.kappa = plane_kappa(ra, rb, iv.A, run.textured);
+    run.s_start = along_line(ra.s, iv.A, axis);
+    run.s_end = along_line(rb.s, iv.A, axis);
+  }
+  // Whether the interval (ra, rb), whose ra ends the run, continues it; if so, it does.
+  bool extend(PlaneRun& run, const Ray& ra, const Ray& rb, const Interval& iv, const Imath::V2d& axis) const {
+    if (!run.open || ra.s.surface != run.start.s.surface) return false;
+    const RayPlane& P = run.plane;
+    if (!(1.0 - iv.A.m.dot(P.m) <= kRunNormal) || !(std::abs(iv.A.p - P.p) <= kRunPlane * P.p)) return false;
+    const bool textured = textured_between(ra.s, rb.s);
+    if (textured != run.textured) return false;
+    if (!(std::abs(plane_kappa(ra, rb, iv.A, textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) return false;
+    const double s_b = along_line(rb.s, P, axis);
+    if (textured) {
+      const Sample &t0 = run.start.s, &t1 = ra.s, &t = rb.s;
+      if (t.map != t0.map) return false;
+      const double span = run.s_end - run.s_start;
+      if (!(std::abs(span) > 0.0)) return false;
+      const float f = static_cast<float>((s_b - run.s_start) / span);
+      // The texture coordinate on the run's line to a fraction of the last
+      // step (and above its float rounding); the azimuth derivative, which
+      // only shapes the footprints, to a fraction of itself (off the centre
+      // column it is not affine along a plane that slopes across it).
+      const auto off_line = [&](Imath::V2f x0, Imath::V2f x1, Imath::V2f x) {
+        return (x - (x0 + (x1 - x0) * f)).length();
+      };
+      if (!(off_line(t0.uv, t1.uv, t.uv) <= kRunAffine * (t.uv - t1.uv).length() + 1e-6f * t.uv.length()) ||
+          !(off_line(t0.uv_dtheta, t1.uv_dtheta, t.uv_dtheta) <= kRunAffine * t.uv_dtheta.length()))
+        return false;
+    }
+    run.end = rb;
+    run.s_end = s_b;
+    return true;
+  }
+  // Integrates an open run and closes it.
+  void close(PlaneRun& run, const Imath::V2d& axis, int beam) {
+    if (!run.open) return;
+    run.open = false;
+    const Sample &a = run.start.s, &b = run.end.s;
+    from_mesh(a.surface);
+    const double K = plane_kappa(run.start, run.end, run.plane, run.textured);
+    if (run.textured)
+      splat_on_plane(run.plane, a.dir, b.dir, K, axis, beam, &a, &b);
+    else
+      splat_on_plane(run.plane, a.dir, b.dir, K, axis, beam);
   }
 
   // Interval k of the refinement: its two pattern rays with the sub-rays
