@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "imaging/azimuth_pattern.h"
 #include "imaging/noise_math.h"
@@ -150,43 +151,84 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void receive
     }
 }
 
-// Each pixel of positive intensity v adds its echo sqrt(v) g to the
-// receiver noise in re, im (kNoisy; else it is the value): g the field of
-// its scatterer cell (anchored: key `scatterers`, its cell term) or, an echo
-// no ray's geometry places (a splat no pair of rays spans), speckle frozen
-// in the sonar's frame instead of the world's (key `unanchored`, the
-// pixel); +inf saturates (sqrt of intensity.max). Written without branches
-// (every pixel draws; the others keep their value) so that it vectorises,
-// cloned for AVX-512 and AVX2 (the same bits in every clone). The loop is a
-// template inlined into the cloned function (clang does not clone templates).
-template <bool kNoisy>
-__attribute__((always_inline)) inline void add_echo_loop(
-    std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
-    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
-    float* __restrict re, float* __restrict im) {
-  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+// The pixels of positive intensity (the echoes), gathered once a frame for
+// every look: each one's pixel, intensity, whether it is anchored and its
+// draw's term (its cell's term, or for an echo no ray's geometry places,
+// the pixel). Branch-free: every pixel is written at the next place, which
+// only an echo keeps.
+void gather_echoes(std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
+                   const std::uint64_t* __restrict cell, SpeckleBuffers& buf) {
+  buf.echo_at.resize(n);
+  buf.echo_term.resize(n);
+  buf.echo_value.resize(n);
+  buf.echo_anchored.resize(n);
+  std::size_t* __restrict at = buf.echo_at.data();
+  std::uint64_t* __restrict term = buf.echo_term.data();
+  float* __restrict value = buf.echo_value.data();
+  std::uint64_t* __restrict is_anchored = buf.echo_anchored.data();
+  std::size_t count = 0;
+  buf.echo_saturated.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const float v = values[i];
-    const std::uint64_t h = noise_math::mix(anchored[i] ? scatterers + cell[i] : unanchored + i);
+    if (v == std::numeric_limits<float>::infinity()) buf.echo_saturated.push_back(count);
+    const std::uint8_t a = anchored[i];
+    at[count] = i;
+    term[count] = a ? cell[i] : static_cast<std::uint64_t>(i);
+    value[count] = v;
+    is_anchored[count] = a ? ~std::uint64_t{0} : 0;
+    count += v > 0.0f;
+  }
+  buf.echo_count = count;
+}
+
+// Each echo pixel of intensity v adds its echo sqrt(v) g to the receiver
+// noise in re, im (kNoisy; else it is the value): g the field of its
+// scatterer cell (anchored: key `scatterers`, its cell term) or, an echo no
+// ray's geometry places (a splat no pair of rays spans), speckle frozen in
+// the sonar's frame instead of the world's (key `unanchored`, the pixel);
+// +inf saturates (sqrt of intensity.max). The echoes are drawn in blocks by
+// a branch-free loop that vectorises, then added to their pixels; cloned
+// for AVX-512 and AVX2 (the same bits in every clone). The loop is a
+// template inlined into the cloned function (clang does not clone templates).
+__attribute__((always_inline)) inline void draw_echoes(std::size_t m, const float* __restrict values,
+                                                       const std::uint64_t* __restrict anchored,
+                                                       const std::uint64_t* __restrict term, std::uint64_t scatterers,
+                                                       std::uint64_t unanchored, float* __restrict out_re,
+                                                       float* __restrict out_im) {
+  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+  const std::uint64_t step = scatterers - unanchored;  // (wrapping)
+  for (std::size_t j = 0; j < m; ++j) {
+    const float v = values[j];
+    const std::uint64_t h = noise_math::mix(unanchored + (anchored[j] & step) + term[j]);
     const std::uint32_t k = static_cast<std::uint32_t>(h >> 52);
-    const float gr = table[2 * k], gi = table[2 * k + 1];
-    const bool finite = v - v == 0.0f;
     const float a = std::sqrt(v);
-    const float er = finite ? a * gr : saturated;
-    const float ei = finite ? a * gi : 0.0f;
-    re[i] = v > 0.0f ? (kNoisy ? er + re[i] : er) : re[i];
-    im[i] = v > 0.0f ? (kNoisy ? ei + im[i] : ei) : im[i];
+    out_re[j] = a * table[2 * k];
+    out_im[j] = a * table[2 * k + 1];
+  }
+}
+
+template <bool kNoisy>
+__attribute__((always_inline)) inline void add_echoes(std::size_t count, const std::size_t* __restrict at,
+                                                      const float* __restrict echo_re, const float* __restrict echo_im,
+                                                      float* __restrict re, float* __restrict im) {
+  for (std::size_t j = 0; j < count; ++j) {
+    const std::size_t i = at[j];
+    re[i] = kNoisy ? echo_re[j] + re[i] : echo_re[j];
+    im[i] = kNoisy ? echo_im[j] + im[i] : echo_im[j];
   }
 }
 
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_echo(
-    bool noisy, std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
-    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
-    float* __restrict re, float* __restrict im) {
+    bool noisy, std::size_t count, const std::size_t* __restrict at, const float* __restrict values,
+    const std::uint64_t* __restrict anchored, const std::uint64_t* __restrict term, std::uint64_t scatterers,
+    std::uint64_t unanchored, float saturated, const std::size_t* saturating, std::size_t saturating_count,
+    float* __restrict echo_re, float* __restrict echo_im, float* __restrict re, float* __restrict im) {
+  draw_echoes(count, values, anchored, term, scatterers, unanchored, echo_re, echo_im);
+  for (std::size_t s = 0; s < saturating_count; ++s) echo_re[saturating[s]] = saturated, echo_im[saturating[s]] = 0.0f;
   if (noisy)
-    add_echo_loop<true>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+    add_echoes<true>(count, at, echo_re, echo_im, re, im);
   else
-    add_echo_loop<false>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+    add_echoes<false>(count, at, echo_re, echo_im, re, im);
 }
 
 // Eight floats, loaded and stored at any float alignment. The helpers take
@@ -475,7 +517,8 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     for (int k = 0; k < pattern.rows; ++k) {
       const std::size_t i = static_cast<std::size_t>(k) * cols + c;
       const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      if (m > 0) set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
+      if (m > 0 && !buf.anchored[static_cast<std::size_t>(bin_row(m, M)) * nb + b])
+        set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
 }
@@ -512,8 +555,11 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   // it shapes the echo).
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
   const float saturated = std::sqrt(static_cast<float>(d_.max_intensity));
-  add_echo(noisy, n, intensity.values.data(), buf.anchored.data(), buf.cell.data(), scatterers, unanchored,
-           saturated, buf.re.data(), buf.im.data());
+  buf.echo_re.resize(buf.echo_count);
+  buf.echo_im.resize(buf.echo_count);
+  add_echo(noisy, buf.echo_count, buf.echo_at.data(), buf.echo_value.data(), buf.echo_anchored.data(),
+           buf.echo_term.data(), scatterers, unanchored, saturated, buf.echo_saturated.data(),
+           buf.echo_saturated.size(), buf.echo_re.data(), buf.echo_im.data(), buf.re.data(), buf.im.data());
   // Along range (rows), then across beams (columns), each plane apart, into
   // the blurred planes, which then take the place of re and im.
   const int kb = beam_radius_;
@@ -529,6 +575,7 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
 void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
                               int look) const {
   find_cells(intensity, buf);
+  gather_echoes(intensity.values.size(), intensity.values.data(), buf.anchored.data(), buf.cell.data(), buf);
   blurred_look(intensity, frame, buf, look);
   buf.field.resize(buf.re.size());
   for (std::size_t i = 0; i < buf.re.size(); ++i) buf.field[i] = std::complex<float>(buf.re[i], buf.im[i]);
@@ -542,6 +589,7 @@ void SpeckleModel::echo_power(const IntensityImage& intensity, std::int64_t fram
 void SpeckleModel::power_of_looks(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
   const std::size_t n = intensity.values.size();
   buf.power.assign(n, 0.0f);
+  gather_echoes(n, intensity.values.data(), buf.anchored.data(), buf.cell.data(), buf);
   for (std::size_t k = 0; k < look_weights_.size(); ++k) {
     blurred_look(intensity, frame, buf, static_cast<int>(k));
     const float w = static_cast<float>(look_weights_[k]);

@@ -67,6 +67,14 @@ struct SpeckleBuffers {
   std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at (echo_field, echo_power)
   std::vector<std::uint8_t> anchored;    // per pixel: 1 when it has a world point
   std::vector<std::uint64_t> cell;       // per anchored pixel: its scatterer cell's hash term
+  // The echo pixels (positive intensity), the first echo_count entries: pixel, intensity, anchored, draw's term.
+  std::vector<std::size_t> echo_at;
+  std::vector<float> echo_value;
+  std::vector<std::uint64_t> echo_anchored;  // all ones: anchored
+  std::vector<std::uint64_t> echo_term;
+  std::size_t echo_count = 0;
+  std::vector<std::size_t> echo_saturated;  // the echoes of intensity +inf (saturating)
+  std::vector<float> echo_re, echo_im;  // one look's echoes
   std::vector<std::complex<float>> field;  // one look's complex amplitude
   std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and after the point-spread function
   std::vector<float> row;    // two rows between the range and the beam pass (both planes, zero-padded)
