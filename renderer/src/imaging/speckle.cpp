@@ -135,8 +135,8 @@ inline std::uint64_t cell_term(const Imath::V3d& world, double per_spacing) {
 // (the same bits in every clone). False when a node is not below 2^51 (or
 // not a number): then cell_term gives the terms instead.
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) bool chord_cells(
-    int count, const SpeckleChord* chords, double r_min, double bin, double per_spacing, std::uint64_t* __restrict col_cell,
-    std::uint64_t* __restrict col_set) {
+    int count, const SpeckleChord* chords, double r_min, double bin, double per_spacing,
+    std::uint64_t* __restrict col_cell, std::uint64_t* __restrict col_set) {
   constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
   constexpr double kMagic = 6755399441055744.0;  // 2^52 + 2^51
   std::uint64_t magic_bits;
@@ -235,7 +235,7 @@ __attribute__((always_inline)) inline void draw_echoes(std::size_t m, const floa
                                                        std::uint64_t unanchored, float* __restrict out_re,
                                                        float* __restrict out_im) {
   const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
-  const std::uint64_t step = scatterers - unanchored;  // (wrapping)
+  const std::uint64_t step = scatterers - unanchored;  // wrapping
   for (std::size_t j = 0; j < m; ++j) {
     const float v = values[j];
     const std::uint64_t h = noise_math::mix(unanchored + (anchored[j] & step) + term[j]);
@@ -286,8 +286,8 @@ inline void store8(float* p, const v8& v) { *reinterpret_cast<v8u*>(p) = v; }
 // rows r - kr (for q = 1) and r + 1 + kr (for q = 0) add exact zeros, which
 // leave a sum unchanged. Each input row is loaded once for both rows.
 template <int NV, int NR>
-inline void range_block(int c, int r, int j_lo, int j_hi, int cols, const float* taps, const float* re,
-                        const float* im, float* const* mid_re, float* const* mid_im) {
+inline void range_block(int c, int r, int j_lo, int j_hi, int cols, const float* taps, const float* re, const float* im,
+                        float* const* mid_re, float* const* mid_im) {
   v8 ar[NR][NV], ai[NR][NV];
   for (int q = 0; q < NR; ++q)
     for (int v = 0; v < NV; ++v) ar[q][v] = v8{}, ai[q][v] = v8{};
@@ -369,7 +369,7 @@ __attribute__((always_inline)) inline void spread_rows(int r, int rows, int cols
                                                        const float* re, const float* im, float* const* mid_re,
                                                        float* const* mid_im, float* out_re, float* out_im) {
   range_rows<NR>(r, rows, cols, range_taps, kr, re, im, mid_re, mid_im);
-  float* dst_re[2], *dst_im[2];
+  float *dst_re[2], *dst_im[2];
   for (int q = 0; q < NR; ++q) {
     dst_re[q] = out_re + static_cast<std::size_t>(r + q) * cols;
     dst_im[q] = out_im + static_cast<std::size_t>(r + q) * cols;
@@ -400,11 +400,11 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_s
   float* const mid_im[2] = {row_planes + stride + kb, row_planes + 3 * stride + kb};
   int r = 0;
   for (; r + 2 <= rows; r += 2)
-    spread_rows<2>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im,
-                   mid_re, mid_im, out_re, out_im);
+    spread_rows<2>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im, mid_re,
+                   mid_im, out_re, out_im);
   if (r < rows)
-    spread_rows<1>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im,
-                   mid_re, mid_im, out_re, out_im);
+    spread_rows<1>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im, mid_re,
+                   mid_im, out_re, out_im);
 }
 
 }  // namespace
@@ -534,60 +534,60 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     if (!col_set[m]) col_cell[m] = cell_term(x, per_spacing), col_set[m] = 1;
   };
   for (int b0 = 0; b0 < nb; b0 += kAnchorBeams) {
-   const int beams = std::min(kAnchorBeams, nb - b0);
-   std::fill(buf.column_set.begin(), buf.column_set.end(), 0);
-   for (int b = b0; b < b0 + beams; ++b) {
-    col_cell = buf.column_cell.data() + (b - b0) * height;
-    col_set = buf.column_set.data() + (b - b0) * height;
-    const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
-    // Pairs of adjacent rays on one surface (ranges within a quarter of
-    // each other): the bins whose centre range they span, on their chord.
-    buf.chords.clear();
-    bool previous = false;
-    double rp = 0.0;
-    Imath::V3d xp(0.0, 0.0, 0.0);
-    for (int k = 0; k < pattern.rows; ++k) {
-      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
-      if (!rays.hit[i]) {
-        previous = false;
-        continue;
+    const int beams = std::min(kAnchorBeams, nb - b0);
+    std::fill(buf.column_set.begin(), buf.column_set.end(), 0);
+    for (int b = b0; b < b0 + beams; ++b) {
+      col_cell = buf.column_cell.data() + (b - b0) * height;
+      col_set = buf.column_set.data() + (b - b0) * height;
+      const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
+      // Pairs of adjacent rays on one surface (ranges within a quarter of
+      // each other): the bins whose centre range they span, on their chord.
+      buf.chords.clear();
+      bool previous = false;
+      double rp = 0.0;
+      Imath::V3d xp(0.0, 0.0, 0.0);
+      for (int k = 0; k < pattern.rows; ++k) {
+        const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+        if (!rays.hit[i]) {
+          previous = false;
+          continue;
+        }
+        const double r = rays.range[i];
+        const Imath::V3d x = pose.position + to_world(pattern.directions[i]) * r;
+        if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
+          const double lo = std::min(r, rp), hi = std::max(r, rp);
+          const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
+          const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
+          if (first <= last)
+            buf.chords.push_back({{xp.x, xp.y, xp.z}, {x.x - xp.x, x.y - xp.y, x.z - xp.z}, rp, r, first, last});
+        }
+        previous = true;
+        rp = r;
+        xp = x;
       }
-      const double r = rays.range[i];
-      const Imath::V3d x = pose.position + to_world(pattern.directions[i]) * r;
-      if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
-        const double lo = std::min(r, rp), hi = std::max(r, rp);
-        const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
-        const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
-        if (first <= last)
-          buf.chords.push_back({{xp.x, xp.y, xp.z}, {x.x - xp.x, x.y - xp.y, x.z - xp.z}, rp, r, first, last});
+      if (!chord_cells(static_cast<int>(buf.chords.size()), buf.chords.data(), r_min, bin, per_spacing, col_cell,
+                       col_set)) {
+        std::fill(col_set, col_set + height, 0);
+        for (const SpeckleChord& q : buf.chords) {
+          const Imath::V3d from(q.xp[0], q.xp[1], q.xp[2]), by(q.dx[0], q.dx[1], q.dx[2]);
+          for (int m = q.first; m <= q.last; ++m) set(m, from + by * ((r_min + (m - 0.5) * bin - q.rp) / (q.r - q.rp)));
+        }
       }
-      previous = true;
-      rp = r;
-      xp = x;
-    }
-    if (!chord_cells(static_cast<int>(buf.chords.size()), buf.chords.data(), r_min, bin, per_spacing, col_cell,
-                     col_set)) {
-      std::fill(col_set, col_set + height, 0);
-      for (const SpeckleChord& q : buf.chords) {
-        const Imath::V3d from(q.xp[0], q.xp[1], q.xp[2]), by(q.dx[0], q.dx[1], q.dx[2]);
-        for (int m = q.first; m <= q.last; ++m) set(m, from + by * ((r_min + (m - 0.5) * bin - q.rp) / (q.r - q.rp)));
+      // A bin no pair spans, with a ray of its own: the point of the ray at the bin's centre range.
+      for (int k = 0; k < pattern.rows; ++k) {
+        const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+        const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
+        if (m > 0 && !col_set[m]) set(m, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
       }
     }
-    // A bin no pair spans, with a ray of its own: the point of the ray at the bin's centre range.
-    for (int k = 0; k < pattern.rows; ++k) {
-      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
-      const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      if (m > 0 && !col_set[m]) set(m, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
+    for (int m = 1; m <= M; ++m) {
+      const std::size_t row = static_cast<std::size_t>(bin_row(m, M)) * nb + b0;
+      for (int q = 0; q < beams; ++q) {
+        const std::size_t at = q * height + m;
+        buf.anchored[row + q] = static_cast<std::uint8_t>(buf.column_set[at]);
+        if (buf.column_set[at]) buf.cell[row + q] = buf.column_cell[at];
+      }
     }
-   }
-   for (int m = 1; m <= M; ++m) {
-     const std::size_t row = static_cast<std::size_t>(bin_row(m, M)) * nb + b0;
-     for (int q = 0; q < beams; ++q) {
-       const std::size_t at = q * height + m;
-       buf.anchored[row + q] = static_cast<std::uint8_t>(buf.column_set[at]);
-       if (buf.column_set[at]) buf.cell[row + q] = buf.column_cell[at];
-     }
-   }
   }
 }
 

@@ -75,7 +75,7 @@ struct SpeckleBuffers {
   std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at (echo_field, echo_power)
   std::vector<std::uint8_t> anchored;    // per pixel: 1 when it has a world point
   std::vector<std::uint64_t> cell;       // per anchored pixel: its scatterer cell's hash term
-  // find_anchors' beam at a time: per bin (1..M) its cell term and whether it has one; its chords.
+  // find_anchors' columns (a few beams at a time): per bin (1..M) its cell term and whether it has one; a beam's chords.
   std::vector<std::uint64_t> column_cell, column_set;
   std::vector<SpeckleChord> chords;
   // The echo pixels (positive intensity), the first echo_count entries: pixel, intensity, anchored, draw's term.
