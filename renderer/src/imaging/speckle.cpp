@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "imaging/azimuth_pattern.h"
@@ -124,44 +123,6 @@ inline std::uint64_t cell_term(const Imath::V3d& world, double per_spacing) {
     return static_cast<std::uint64_t>(t - static_cast<std::int64_t>(s < static_cast<double>(t)));
   };
   return node(world.x) * kX + node(world.y) * kY + node(world.z) * kZ;
-}
-
-// The cell terms of the bins a beam's chords span, chord by chord, into
-// col_cell[m] (a bin keeps the first chord's: col_set[m] != 0): each bin's
-// point at its centre range, as find_anchors places it and cell_term
-// numbers its cell, the nodes' floors taken by rounding down and adding
-// 2^52 + 2^51 (the double's low bits are then the integer: exact below 2^51
-// in magnitude) so that the loop vectorises; cloned for AVX-512 and AVX2
-// (the same bits in every clone). False when a node is not below 2^51 (or
-// not a number): then cell_term gives the terms instead.
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) bool chord_cells(
-    int count, const SpeckleChord* chords, double r_min, double bin, double per_spacing,
-    std::uint64_t* __restrict col_cell, std::uint64_t* __restrict col_set) {
-  constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ull, kY = 0xC2B2AE3D27D4EB4Full, kZ = 0x165667B19E3779F9ull;
-  constexpr double kMagic = 6755399441055744.0;  // 2^52 + 2^51
-  std::uint64_t magic_bits;
-  std::memcpy(&magic_bits, &kMagic, sizeof magic_bits);
-  std::uint64_t small = 1;
-  const auto node = [&](double v) {
-    const double f = std::floor(v * per_spacing);
-    small &= static_cast<std::uint64_t>(std::abs(f) < 2251799813685248.0);  // 2^51
-    const double shifted = f + kMagic;
-    std::uint64_t bits;
-    std::memcpy(&bits, &shifted, sizeof bits);
-    return bits - magic_bits;
-  };
-  for (int c = 0; c < count; ++c) {
-    const SpeckleChord& q = chords[c];
-    const double x0 = q.xp[0], x1 = q.xp[1], x2 = q.xp[2], d0 = q.dx[0], d1 = q.dx[1], d2 = q.dx[2];
-    const double rp = q.rp, r = q.r;
-    for (int m = q.first; m <= q.last; ++m) {
-      const double t = (r_min + (static_cast<double>(m) - 0.5) * bin - rp) / (r - rp);
-      const std::uint64_t term = node(x0 + d0 * t) * kX + node(x1 + d1 * t) * kY + node(x2 + d2 * t) * kZ;
-      col_cell[m] = col_set[m] ? col_cell[m] : term;
-      col_set[m] = 1;
-    }
-  }
-  return small != 0;
 }
 
 inline std::complex<float> field_of_cell(std::uint64_t key, std::uint64_t term) {
@@ -516,77 +477,48 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
   const int M = d_.range_bins, nb = d_.beams, cols = pattern.columns();
   const double r_min = d_.range_min_m, bin = (d_.range_max_m - d_.range_min_m) / M;
   buf.cell.resize(intensity.values.size());
-  buf.anchored.resize(intensity.values.size());
+  buf.anchored.assign(intensity.values.size(), 0);
   const double per_spacing = 1.0 / spacing_;
   const RangeBinner binner(d_);
   const Rotation to_world(pose.orientation);
-  // The bins (m = 1..M) of kAnchorBeams beams at a time, one column each:
-  // their cell terms and whether they have one, then written into the
-  // image's rows (whole cache lines: the image's column order would miss
-  // the cache at every bin).
-  constexpr int kAnchorBeams = 8;
-  const std::size_t height = static_cast<std::size_t>(M) + 1;
-  buf.column_cell.resize(kAnchorBeams * height);
-  buf.column_set.resize(kAnchorBeams * height);
-  std::uint64_t* col_cell = nullptr;
-  std::uint64_t* col_set = nullptr;
-  const auto set = [&](int m, const Imath::V3d& x) {
-    if (!col_set[m]) col_cell[m] = cell_term(x, per_spacing), col_set[m] = 1;
-  };
-  for (int b0 = 0; b0 < nb; b0 += kAnchorBeams) {
-    const int beams = std::min(kAnchorBeams, nb - b0);
-    std::fill(buf.column_set.begin(), buf.column_set.end(), 0);
-    for (int b = b0; b < b0 + beams; ++b) {
-      col_cell = buf.column_cell.data() + (b - b0) * height;
-      col_set = buf.column_set.data() + (b - b0) * height;
-      const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
-      // Pairs of adjacent rays on one surface (ranges within a quarter of
-      // each other): the bins whose centre range they span, on their chord.
-      buf.chords.clear();
-      bool previous = false;
-      double rp = 0.0;
-      Imath::V3d xp(0.0, 0.0, 0.0);
-      for (int k = 0; k < pattern.rows; ++k) {
-        const std::size_t i = static_cast<std::size_t>(k) * cols + c;
-        if (!rays.hit[i]) {
-          previous = false;
-          continue;
-        }
-        const double r = rays.range[i];
-        const Imath::V3d x = pose.position + to_world(pattern.directions[i]) * r;
-        if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
-          const double lo = std::min(r, rp), hi = std::max(r, rp);
-          const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
-          const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
-          if (first <= last)
-            buf.chords.push_back({{xp.x, xp.y, xp.z}, {x.x - xp.x, x.y - xp.y, x.z - xp.z}, rp, r, first, last});
-        }
-        previous = true;
-        rp = r;
-        xp = x;
-      }
-      if (!chord_cells(static_cast<int>(buf.chords.size()), buf.chords.data(), r_min, bin, per_spacing, col_cell,
-                       col_set)) {
-        std::fill(col_set, col_set + height, 0);
-        for (const SpeckleChord& q : buf.chords) {
-          const Imath::V3d from(q.xp[0], q.xp[1], q.xp[2]), by(q.dx[0], q.dx[1], q.dx[2]);
-          for (int m = q.first; m <= q.last; ++m) set(m, from + by * ((r_min + (m - 0.5) * bin - q.rp) / (q.r - q.rp)));
-        }
-      }
-      // A bin no pair spans, with a ray of its own: the point of the ray at the bin's centre range.
-      for (int k = 0; k < pattern.rows; ++k) {
-        const std::size_t i = static_cast<std::size_t>(k) * cols + c;
-        const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-        if (m > 0 && !col_set[m]) set(m, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
-      }
+  const auto set = [&](int m, int b, const Imath::V3d& x) {
+    const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
+    if (!buf.anchored[i]) {
+      buf.cell[i] = cell_term(x, per_spacing);
+      buf.anchored[i] = 1;
     }
-    for (int m = 1; m <= M; ++m) {
-      const std::size_t row = static_cast<std::size_t>(bin_row(m, M)) * nb + b0;
-      for (int q = 0; q < beams; ++q) {
-        const std::size_t at = q * height + m;
-        buf.anchored[row + q] = static_cast<std::uint8_t>(buf.column_set[at]);
-        if (buf.column_set[at]) buf.cell[row + q] = buf.column_cell[at];
+  };
+  for (int b = 0; b < nb; ++b) {
+    const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
+    // Pairs of adjacent rays on one surface (ranges within a quarter of
+    // each other): the bins whose centre range they span, on their chord.
+    bool previous = false;
+    double rp = 0.0;
+    Imath::V3d xp(0.0, 0.0, 0.0);
+    for (int k = 0; k < pattern.rows; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+      if (!rays.hit[i]) {
+        previous = false;
+        continue;
       }
+      const double r = rays.range[i];
+      const Imath::V3d x = pose.position + to_world(pattern.directions[i]) * r;
+      if (previous && std::abs(r - rp) <= 0.25 * std::min(r, rp) && r != rp) {
+        const double lo = std::min(r, rp), hi = std::max(r, rp);
+        const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
+        const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
+        for (int m = first; m <= last; ++m) set(m, b, xp + (x - xp) * ((r_min + (m - 0.5) * bin - rp) / (r - rp)));
+      }
+      previous = true;
+      rp = r;
+      xp = x;
+    }
+    // A bin no pair spans, with a ray of its own: the point of the ray at the bin's centre range.
+    for (int k = 0; k < pattern.rows; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) * cols + c;
+      const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
+      if (m > 0 && !buf.anchored[static_cast<std::size_t>(bin_row(m, M)) * nb + b])
+        set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
 }

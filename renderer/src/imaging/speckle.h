@@ -61,23 +61,12 @@
 
 namespace sonar {
 
-// A chord between two adjacent rays of a beam on one surface: from xp (at
-// range rp) by dx (to range r), spanning the centre ranges of bins
-// first..last (SpeckleModel::apply ties those bins to its points).
-struct SpeckleChord {
-  double xp[3], dx[3], rp, r;
-  int first, last;
-};
-
 // Per-thread working memory of the speckle model, reused from frame to frame
 // (empty unless the model is used).
 struct SpeckleBuffers {
   std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at (echo_field, echo_power)
   std::vector<std::uint8_t> anchored;    // per pixel: 1 when it has a world point
   std::vector<std::uint64_t> cell;       // per anchored pixel: its scatterer cell's hash term
-  // find_anchors' columns (a few beams at a time): per bin (1..M) its cell term and whether it has one; a beam's chords.
-  std::vector<std::uint64_t> column_cell, column_set;
-  std::vector<SpeckleChord> chords;
   // The echo pixels (positive intensity), the first echo_count entries: pixel, intensity, anchored, draw's term.
   std::vector<std::size_t> echo_at;
   std::vector<float> echo_value;
