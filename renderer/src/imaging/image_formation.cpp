@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -704,14 +705,20 @@ class FootprintSplatter {
     bool open = false, textured = false;
     Ray start, end;
     RayPlane plane;  // the common plane of its first interval
-    double kappa = 0.0;  // its first interval's (textured: without the reflectivity)
+    double kappa = 0.0;  // its first ray's (textured: without the reflectivity); NaN: it takes no other interval
     double s_start = 0.0, s_end = 0.0;  // the ends' distances along the plane's line in the column's plane
   };
   static constexpr double kRunNormal = 5e-9;  // 1 - cos of the angle between two planes' normals
   static constexpr double kRunPlane = 1e-5;   // relative difference of their distances
-  static constexpr double kRunKappa = 1e-6;   // relative difference of two intervals' kappa
+  static constexpr double kRunKappa = 1e-6;   // relative difference of two rays' kappa
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   static constexpr float kRunAffine = 1e-3f;  // texture coordinates off the run's line (see extend())
 
+  // A ray's kappa on plane P (textured: without the reflectivity).
+  double ray_kappa(const Ray& r, const RayPlane& P, bool textured) const {
+    const double c = r.s.dir.dot(P.m);
+    return textured ? r.s.density * r.s.shade / c : kappa(r.s, c);
+  }
   // The interval's kappa as integrate() takes it for a Plane join.
   double plane_kappa(const Ray& ra, const Ray& rb, const RayPlane& P, bool textured) const {
     const Sample &a = ra.s, &b = rb.s;
@@ -731,7 +738,8 @@ class FootprintSplatter {
     run.end = rb;
     run.plane = iv.A;
     run.textured = textured_between(ra.s, rb.s);
-    run.kappa = plane_kappa(ra, rb, iv.A, run.textured);
+    run.kappa = ray_kappa(ra, iv.A, run.textured);
+    if (!(std::abs(ray_kappa(rb, iv.A, run.textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) run.kappa = kNaN;
     run.s_start = along_line(ra.s, iv.A, axis);
     run.s_end = along_line(rb.s, iv.A, axis);
   }
@@ -742,7 +750,7 @@ class FootprintSplatter {
     if (!(1.0 - iv.A.m.dot(P.m) <= kRunNormal) || !(std::abs(iv.A.p - P.p) <= kRunPlane * P.p)) return false;
     const bool textured = textured_between(ra.s, rb.s);
     if (textured != run.textured) return false;
-    if (!(std::abs(plane_kappa(ra, rb, iv.A, textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) return false;
+    if (!(std::abs(ray_kappa(rb, P, textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) return false;
     const double s_b = along_line(rb.s, P, axis);
     if (textured) {
       const Sample &t0 = run.start.s, &t1 = ra.s, &t = rb.s;

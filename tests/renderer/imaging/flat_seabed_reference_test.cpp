@@ -420,6 +420,35 @@ TEST(EdgeRefinement, BisectionFollowsEveryJumpOfAnInterval) {
   EXPECT_LT(relative_l2(refined, exact), 1e-5);
 }
 
+// Consecutive intervals on one plane are integrated as one run only where
+// every ray of it has the same energy density: a reflectivity alternating
+// 0.3, 0.7, 0.3, ... from ray to ray gives every interval the mean 0.5 (the
+// trapezoid between its two rays), which a run taking its two end rays alone
+// (0.3 and 0.3, or 0.7 and 0.7) would miss by 40 %. The image is the flat
+// seabed's at reflectivity 0.5; with 0.5 everywhere (one run per column)
+// it is that too.
+TEST(FootprintSplatting, RunsOfIntervalsKeepEachRaysDensity) {
+  const SonarDescription d = didson300(ElevationScheme::Footprint, 65);  // the first and last rays at 0.3
+  const RayPattern p = make_ray_pattern(d);
+  std::vector<double> ref = study::flat_seabed_reference(d, FlatSeabed{});
+  for (double& v : ref) v *= 0.5;
+  RayLayers l;
+  study::synthesize_flat_seabed_layers(p, FlatSeabed{}, layers_needed(d), l);
+  const RayLayers uniform = l;
+  for (int row = 0; row < p.rows; ++row)
+    for (int col = 0; col < p.columns(); ++col) {
+      const std::size_t i = static_cast<std::size_t>(row) * p.columns() + col;
+      l.reflectivity[i] *= row % 2 ? 0.7f : 0.3f;
+    }
+  IntensityImage img;
+  form_image(p, l, d, img);
+  EXPECT_LT(relative_l2(img, ref), 1e-5);
+  RayLayers half = uniform;
+  for (float& c : half.reflectivity) c *= 0.5f;
+  form_image(p, half, d, img);
+  EXPECT_LT(relative_l2(img, ref), 1e-5);
+}
+
 TEST(FootprintSplatting, OneBeamOneRay) {
   for (ElevationScheme scheme : {ElevationScheme::Paper, ElevationScheme::Stratified, ElevationScheme::Footprint}) {
     SonarDescription d = didson300(scheme, 1);
