@@ -54,9 +54,10 @@ class FootprintFilter {
   // moves the mean by about (1 / kMaxExact)^2 or less of the texture's
   // part; on the DIDSON 300 over cosines of 5 mm (bins 50-130 texels of
   // level 0 long) that is 1.3 % relative L2 of the image at 16, 0.28 % at
-  // 32, 0.03 % at 64 (docs/study). 32 keeps the image within half the study's
-  // 0.5 % at twice the cost of 16 on the footprints it concerns (those
-  // spanning more than 16 texels of level 0).
+  // 32 (0.36 % since each bin takes one whole footprint, where a ray used to
+  // cut some in two), 0.03 % at 64 (docs/study). 32 keeps the image within
+  // the study's 0.5 % at twice the cost of 16 on the footprints it concerns
+  // (those spanning more than 16 texels of level 0).
   static constexpr int kMaxExact = 32;
   // The tap grid's error on a footprint of 1-2 texels, relative to the
   // texture's part (its deviation from the mean), is about kKinkError (D /

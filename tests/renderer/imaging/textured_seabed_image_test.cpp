@@ -90,7 +90,7 @@ SonarDescription point_sampled(SonarDescription d) {
 // parallelogram's straight edges and the bin's even weight along it
 // (measured 0.13 % along, 0.02 % across; a mip level of 2-texel footprints,
 // the filter's first version, gave 27 % and 20 %); at 5 mm (bins of 50-130
-// texels) a box-filtered level, whose blur is most of the 0.28 % measured
+// texels) a box-filtered level, whose blur is most of the 0.36 % measured
 // (1.3 % when the level was that of 16 texels). Bounds: the 0.5 %,
 // 0.3 % where the measurement is well under it.
 TEST(TexturedSeabedImage, DefaultFollowsTheTexture) {
