@@ -555,10 +555,11 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   // it shapes the echo).
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
   const float saturated = std::sqrt(static_cast<float>(d_.max_intensity));
-  // (The blurred planes, free until the point-spread function, hold the echoes.)
+  buf.echo_re.resize(buf.echo_count);
+  buf.echo_im.resize(buf.echo_count);
   add_echo(noisy, buf.echo_count, buf.echo_at.data(), buf.echo_value.data(), buf.echo_anchored.data(),
            buf.echo_term.data(), scatterers, unanchored, saturated, buf.echo_saturated.data(),
-           buf.echo_saturated.size(), buf.blurred_re.data(), buf.blurred_im.data(), buf.re.data(), buf.im.data());
+           buf.echo_saturated.size(), buf.echo_re.data(), buf.echo_im.data(), buf.re.data(), buf.im.data());
   // Along range (rows), then across beams (columns), each plane apart, into
   // the blurred planes, which then take the place of re and im.
   const int kb = beam_radius_;

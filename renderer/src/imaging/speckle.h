@@ -74,6 +74,7 @@ struct SpeckleBuffers {
   std::vector<std::uint64_t> echo_term;
   std::size_t echo_count = 0;
   std::vector<std::size_t> echo_saturated;  // the echoes of intensity +inf (saturating)
+  std::vector<float> echo_re, echo_im;  // one look's echoes
   std::vector<std::complex<float>> field;  // one look's complex amplitude
   std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and after the point-spread function
   std::vector<float> row;    // two rows between the range and the beam pass (both planes, zero-padded)
