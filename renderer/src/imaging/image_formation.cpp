@@ -286,6 +286,7 @@ class FootprintSplatter {
     };
     thread_local std::vector<Open> open, next;
     thread_local std::vector<Cast> casts;
+    thread_local std::vector<Imath::V2d> mids;  // per open sub-interval of a step: (cos, sin) of its middle
     open.resize(out.intervals.size());
     casts.clear();
     for (std::size_t k = 0; k < out.intervals.size(); ++k) {
@@ -317,6 +318,7 @@ class FootprintSplatter {
       r.weight.assign(n, 0.0f);
       r.elevation_lower_rad.resize(n);
       r.elevation_upper_rad.resize(n);
+      mids.resize(n);
       for (std::size_t j = 0; j < n; ++j) {
         const Open& o = open[j];
         const std::size_t col = out.intervals[o.k] % cols;
@@ -324,8 +326,9 @@ class FootprintSplatter {
         // The bisector of the two ends' directions in the column's plane:
         // exactly the middle elevation.
         const double c = o.c_upper + o.c_lower, s = o.s_upper + o.s_lower, len = std::sqrt(c * c + s * s);
+        mids[j] = Imath::V2d(c / len, s / len);
         r.azimuth_rad[j] = pattern_.azimuth_rad[col];
-        r.directions[j] = Imath::V3f(Imath::V3d(c / len * axis.x, c / len * axis.y, s / len));
+        r.directions[j] = Imath::V3f(Imath::V3d(mids[j].x * axis.x, mids[j].x * axis.y, mids[j].y));
         r.elevation_rad[j] = r.elevation_lower_rad[j] = r.elevation_upper_rad[j] =
             static_cast<float>(0.5 * (o.phi_upper + o.phi_lower));
       }
@@ -343,11 +346,11 @@ class FootprintSplatter {
         const Imath::V2d& axis = column_axes[out.intervals[o.k] % cols];
         sample_of(r, L.layers, j, mid.s);
         mid.P = plane_of(mid.s);
-        const double c = o.c_upper + o.c_lower, s = o.s_upper + o.s_lower, len = std::sqrt(c * c + s * s);
+        const Imath::V2d& cs = mids[j];
         if (classify(o.ray_upper, mid, axis).join == Join::Jump)
-          next.push_back({o.k, o.upper, m, o.ray_upper, mid, o.phi_upper, phi, o.c_upper, o.s_upper, c / len, s / len});
+          next.push_back({o.k, o.upper, m, o.ray_upper, mid, o.phi_upper, phi, o.c_upper, o.s_upper, cs.x, cs.y});
         if (classify(mid, o.ray_lower, axis).join == Join::Jump)
-          next.push_back({o.k, m, o.lower, mid, o.ray_lower, phi, o.phi_lower, c / len, s / len, o.c_lower, o.s_lower});
+          next.push_back({o.k, m, o.lower, mid, o.ray_lower, phi, o.phi_lower, cs.x, cs.y, o.c_lower, o.s_lower});
       }
       std::swap(open, next);
     }
