@@ -139,18 +139,25 @@ void apply_noise(const IntensityImage& intensity, const SonarDescription& d, std
   if (d.gamma != 1.0) encode_pixels(d, out);
 }
 
+namespace {
+
+// The sonars' amplitude encoding (gamma 0.5): a branch-free loop the
+// compiler vectorises, cloned for AVX-512 and AVX2 (the double square root
+// is correctly rounded in every clone: the same bytes).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void encode_amplitudes(
+    std::size_t n, const float* __restrict values, double per_max, std::uint8_t* __restrict pixels) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const double v = std::min(std::max(static_cast<double>(values[k]) * per_max, 0.0), 1.0);
+    pixels[k] = static_cast<std::uint8_t>(255.0 * std::sqrt(v) + 0.5);
+  }
+}
+
+}  // namespace
+
 void encode_pixels(const SonarDescription& d, FinalImage& out) {
   out.pixels.resize(out.values.size());
   const double per_max = 1.0 / d.max_intensity;
-  if (d.gamma == 0.5) {  // the sonars' amplitude encoding: a branch-free loop the compiler vectorises
-    const float* values = out.values.data();
-    std::uint8_t* pixels = out.pixels.data();  // (local pointers: a byte store may alias the vectors' own)
-    for (std::size_t k = 0, n = out.values.size(); k < n; ++k) {
-      const double v = std::min(std::max(static_cast<double>(values[k]) * per_max, 0.0), 1.0);
-      pixels[k] = static_cast<std::uint8_t>(255.0 * std::sqrt(v) + 0.5);
-    }
-    return;
-  }
+  if (d.gamma == 0.5) return encode_amplitudes(out.values.size(), out.values.data(), per_max, out.pixels.data());
   for (std::size_t k = 0; k < out.values.size(); ++k) {
     const double v = std::min(std::max(static_cast<double>(out.values[k]) * per_max, 0.0), 1.0);
     const double encoded = d.gamma == 1.0 ? v : d.gamma == 0.5 ? std::sqrt(v) : std::pow(v, d.gamma);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "imaging/azimuth_pattern.h"
 #include "imaging/noise_math.h"
@@ -52,6 +53,10 @@ constexpr std::uint64_t kReceiverSalt = 0x12ECE17E12A015Eull;
 constexpr std::uint64_t kUnanchoredSalt = 0x0A4C402EDF1E1Dull;
 constexpr std::uint64_t kLookSalt = 0x100C5A17ull;
 constexpr std::uint64_t kFrozenSalt = 0xF202E17A7E2ull;  // the receiver noise's frozen part
+
+// Columns per block of the point-spread function's beam pass (its sums kept
+// in registers: two vectors of 8, two planes, two rows).
+constexpr int kBeamBlock = 16;
 
 // Look k's seed: the description's for look 0 (the single look's draws), a
 // hash of it and k for the others.
@@ -146,128 +151,230 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void receive
     }
 }
 
-// Each pixel of positive intensity v adds its echo sqrt(v) g to the
-// receiver noise in re, im (kNoisy; else it is the value): g the field of
-// its scatterer cell (anchored: key `scatterers`, its cell term) or, an echo
-// no ray's geometry places (a splat no pair of rays spans), speckle frozen
-// in the sonar's frame instead of the world's (key `unanchored`, the
-// pixel); +inf saturates (sqrt of intensity.max). Written without branches
-// (every pixel draws; the others keep their value) so that it vectorises,
-// cloned for AVX-512 and AVX2 (the same bits in every clone). The loop is a
-// template inlined into the cloned function (clang does not clone templates).
-template <bool kNoisy>
-__attribute__((always_inline)) inline void add_echo_loop(
-    std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
-    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
-    float* __restrict re, float* __restrict im) {
-  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+// The pixels of positive intensity (the echoes), gathered once a frame for
+// every look: each one's pixel, intensity, whether it is anchored and its
+// draw's term (its cell's term, or for an echo no ray's geometry places,
+// the pixel). Branch-free: every pixel is written at the next place, which
+// only an echo keeps.
+void gather_echoes(std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
+                   const std::uint64_t* __restrict cell, SpeckleBuffers& buf) {
+  buf.echo_at.resize(n);
+  buf.echo_term.resize(n);
+  buf.echo_value.resize(n);
+  buf.echo_anchored.resize(n);
+  std::size_t* __restrict at = buf.echo_at.data();
+  std::uint64_t* __restrict term = buf.echo_term.data();
+  float* __restrict value = buf.echo_value.data();
+  std::uint64_t* __restrict is_anchored = buf.echo_anchored.data();
+  std::size_t count = 0;
+  buf.echo_saturated.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const float v = values[i];
-    const std::uint64_t h = noise_math::mix(anchored[i] ? scatterers + cell[i] : unanchored + i);
+    if (v == std::numeric_limits<float>::infinity()) buf.echo_saturated.push_back(count);
+    const std::uint8_t a = anchored[i];
+    at[count] = i;
+    term[count] = a ? cell[i] : static_cast<std::uint64_t>(i);
+    value[count] = v;
+    is_anchored[count] = a ? ~std::uint64_t{0} : 0;
+    count += v > 0.0f;
+  }
+  buf.echo_count = count;
+}
+
+// Each echo pixel of intensity v adds its echo sqrt(v) g to the receiver
+// noise in re, im (kNoisy; else it is the value): g the field of its
+// scatterer cell (anchored: key `scatterers`, its cell term) or, an echo no
+// ray's geometry places (a splat no pair of rays spans), speckle frozen in
+// the sonar's frame instead of the world's (key `unanchored`, the pixel);
+// +inf saturates (sqrt of intensity.max). The echoes are drawn in blocks by
+// a branch-free loop that vectorises, then added to their pixels; cloned
+// for AVX-512 and AVX2 (the same bits in every clone). The loop is a
+// template inlined into the cloned function (clang does not clone templates).
+__attribute__((always_inline)) inline void draw_echoes(std::size_t m, const float* __restrict values,
+                                                       const std::uint64_t* __restrict anchored,
+                                                       const std::uint64_t* __restrict term, std::uint64_t scatterers,
+                                                       std::uint64_t unanchored, float* __restrict out_re,
+                                                       float* __restrict out_im) {
+  const float* table = reinterpret_cast<const float*>(kGaussians.z);  // (re, im) pairs
+  const std::uint64_t step = scatterers - unanchored;  // wrapping
+  for (std::size_t j = 0; j < m; ++j) {
+    const float v = values[j];
+    const std::uint64_t h = noise_math::mix(unanchored + (anchored[j] & step) + term[j]);
     const std::uint32_t k = static_cast<std::uint32_t>(h >> 52);
-    const float gr = table[2 * k], gi = table[2 * k + 1];
-    const bool finite = v - v == 0.0f;
     const float a = std::sqrt(v);
-    const float er = finite ? a * gr : saturated;
-    const float ei = finite ? a * gi : 0.0f;
-    re[i] = v > 0.0f ? (kNoisy ? er + re[i] : er) : re[i];
-    im[i] = v > 0.0f ? (kNoisy ? ei + im[i] : ei) : im[i];
+    out_re[j] = a * table[2 * k];
+    out_im[j] = a * table[2 * k + 1];
+  }
+}
+
+template <bool kNoisy>
+__attribute__((always_inline)) inline void add_echoes(std::size_t count, const std::size_t* __restrict at,
+                                                      const float* __restrict echo_re, const float* __restrict echo_im,
+                                                      float* __restrict re, float* __restrict im) {
+  for (std::size_t j = 0; j < count; ++j) {
+    const std::size_t i = at[j];
+    re[i] = kNoisy ? echo_re[j] + re[i] : echo_re[j];
+    im[i] = kNoisy ? echo_im[j] + im[i] : echo_im[j];
   }
 }
 
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void add_echo(
-    bool noisy, std::size_t n, const float* __restrict values, const std::uint8_t* __restrict anchored,
-    const std::uint64_t* __restrict cell, std::uint64_t scatterers, std::uint64_t unanchored, float saturated,
-    float* __restrict re, float* __restrict im) {
+    bool noisy, std::size_t count, const std::size_t* __restrict at, const float* __restrict values,
+    const std::uint64_t* __restrict anchored, const std::uint64_t* __restrict term, std::uint64_t scatterers,
+    std::uint64_t unanchored, float saturated, const std::size_t* saturating, std::size_t saturating_count,
+    float* __restrict echo_re, float* __restrict echo_im, float* __restrict re, float* __restrict im) {
+  draw_echoes(count, values, anchored, term, scatterers, unanchored, echo_re, echo_im);
+  for (std::size_t s = 0; s < saturating_count; ++s) echo_re[saturating[s]] = saturated, echo_im[saturating[s]] = 0.0f;
   if (noisy)
-    add_echo_loop<true>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+    add_echoes<true>(count, at, echo_re, echo_im, re, im);
   else
-    add_echo_loop<false>(n, values, anchored, cell, scatterers, unanchored, saturated, re, im);
+    add_echoes<false>(count, at, echo_re, echo_im, re, im);
 }
 
-// Eight floats, loaded and stored at any float alignment. The helpers take
-// and return vectors by reference, so that no call passes one by value: the
-// default clone's ABI (SSE2) has no 32-byte vector registers, which GCC
-// warns of (-Wpsabi) and clang refuses.
+// Eight floats, loaded and stored at any float alignment (memcpy: a cast to
+// a vector type of reduced alignment is not honoured by every compiler;
+// clang emitted aligned moves for it). The helpers take vectors by
+// reference, so that no call passes one by value: the default clone's ABI
+// (SSE2) has no 32-byte vector registers, which GCC warns of (-Wpsabi) and
+// clang refuses. They and the passes below are always inlined, so that they
+// are compiled for the instruction set of the clone that calls them (clang
+// compiles a function that is not inlined once, for the default target, and
+// does not clone templates).
 typedef float v8 __attribute__((vector_size(32)));
-typedef float v8u __attribute__((vector_size(32), aligned(4), __may_alias__));
-inline const v8u& load8(const float* p) { return *reinterpret_cast<const v8u*>(p); }
-inline void store8(float* p, const v8& v) { *reinterpret_cast<v8u*>(p) = v; }
+__attribute__((always_inline)) inline void load8(v8& v, const float* p) { __builtin_memcpy(&v, p, sizeof v); }
+__attribute__((always_inline)) inline void store8(float* p, const v8& v) { __builtin_memcpy(p, &v, sizeof v); }
 
-// Range pass of columns [c, c + 8 NV) of row r (offset `row`) into out:
-// out = sum over k of h_k in[row + k cols], the taps in increasing k from 0,
-// as the plain loop adds them; NV vectors a plane kept in registers.
-template <int NV>
-inline void range_block(int c, std::size_t row, int cols, int k_lo, int k_hi, const float* range_taps, int kr,
-                        const float* re, const float* im, float* out_re, float* out_im) {
-  v8 ar[NV], ai[NV];
-  for (int j = 0; j < NV; ++j) ar[j] = v8{}, ai[j] = v8{};
-  for (int k = k_lo; k <= k_hi; ++k) {
-    const float h = range_taps[k + kr];
-    const std::size_t at = row + static_cast<std::ptrdiff_t>(k) * cols + c;
-    for (int j = 0; j < NV; ++j) {
-      ar[j] += h * load8(re + at + 8 * j);
-      ai[j] += h * load8(im + at + 8 * j);
+// Range pass of columns [c, c + 8 NV) of the NR rows from r (1 or 2) into
+// mid_re[q], mid_im[q] (row r + q): out_q = sum over the image's rows j of
+// h[j - r - q] in[j], in increasing j, as the plain loop over the taps adds
+// them. `taps` points at the centre of 2 kr + 3 taps whose two ends are 0:
+// rows r - kr (for q = 1) and r + 1 + kr (for q = 0) add exact zeros, which
+// leave a sum unchanged. Each input row is loaded once for both rows.
+template <int NV, int NR>
+__attribute__((always_inline)) inline void range_block(int c, int r, int j_lo, int j_hi, int cols, const float* taps, const float* re, const float* im,
+                        float* const* mid_re, float* const* mid_im) {
+  v8 ar[NR][NV], ai[NR][NV];
+  for (int q = 0; q < NR; ++q)
+    for (int v = 0; v < NV; ++v) ar[q][v] = v8{}, ai[q][v] = v8{};
+  for (int j = j_lo; j <= j_hi; ++j) {
+    const std::size_t at = static_cast<std::size_t>(j) * cols + c;
+    for (int v = 0; v < NV; ++v) {
+      v8 xr, xi;
+      load8(xr, re + at + 8 * v), load8(xi, im + at + 8 * v);
+      for (int q = 0; q < NR; ++q) {
+        const float h = taps[j - r - q];
+        ar[q][v] += h * xr;
+        ai[q][v] += h * xi;
+      }
     }
   }
-  for (int j = 0; j < NV; ++j) store8(out_re + c + 8 * j, ar[j]), store8(out_im + c + 8 * j, ai[j]);
+  for (int q = 0; q < NR; ++q)
+    for (int v = 0; v < NV; ++v) store8(mid_re[q] + c + 8 * v, ar[q][v]), store8(mid_im[q] + c + 8 * v, ai[q][v]);
 }
 
-// The point-spread function on one look's real and imaginary planes, row by
-// row: along range (rows) from re, im into `row` (the two planes' rows, each
-// between kb zeros on both sides, of stride tap_stride + 2 kb), then across
-// beams (columns, tap o of beam c at beam_taps[(o + kb) tap_stride + c])
-// into out_re, out_im. Each output is the sum of its taps in increasing
-// offset from 0, as a plain loop over the taps within the image adds them:
-// the padding and the columns past the image add exact zeros (the taps are
-// 0 there), which leave a sum unchanged. The sums are kept in registers over
-// blocks of 32 columns (8 where fewer are left); cloned for AVX-512 and AVX2
-// (the same bits in every clone: no fused multiply-adds, see CMakeLists.txt).
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_spread(
-    int rows, int cols, const float* range_taps, int kr, const float* beam_taps, int kb, int tap_stride,
-    const float* re, const float* im, float* row_planes, float* out_re, float* out_im) {
-  const std::size_t stride = static_cast<std::size_t>(tap_stride) + 2 * kb;
-  float* mid_re = row_planes + kb;
-  float* mid_im = row_planes + stride + kb;
-  for (int r = 0; r < rows; ++r) {
-    const std::size_t row = static_cast<std::size_t>(r) * cols;
-    const int k_lo = std::max(-kr, -r), k_hi = std::min(kr, rows - 1 - r);
-    int c = 0;
-    for (; c + 32 <= cols; c += 32) range_block<4>(c, row, cols, k_lo, k_hi, range_taps, kr, re, im, mid_re, mid_im);
-    for (; c + 8 <= cols; c += 8) range_block<1>(c, row, cols, k_lo, k_hi, range_taps, kr, re, im, mid_re, mid_im);
-    for (; c < cols; ++c) {
+template <int NR>
+__attribute__((always_inline)) inline void range_rows(int r, int rows, int cols, const float* taps, int kr, const float* re, const float* im,
+                       float* const* mid_re, float* const* mid_im) {
+  const int j_lo = std::max(0, r - kr), j_hi = std::min(rows - 1, r + NR - 1 + kr);
+  int c = 0;
+  for (; c + 16 <= cols; c += 16) range_block<2, NR>(c, r, j_lo, j_hi, cols, taps, re, im, mid_re, mid_im);
+  for (; c + 8 <= cols; c += 8) range_block<1, NR>(c, r, j_lo, j_hi, cols, taps, re, im, mid_re, mid_im);
+  for (; c < cols; ++c)
+    for (int q = 0; q < NR; ++q) {
       float sr = 0.0f, si = 0.0f;
-      for (int k = k_lo; k <= k_hi; ++k) {
-        const float h = range_taps[k + kr];
-        const std::size_t at = row + static_cast<std::ptrdiff_t>(k) * cols + c;
+      for (int j = j_lo; j <= j_hi; ++j) {
+        const float h = taps[j - r - q];
+        const std::size_t at = static_cast<std::size_t>(j) * cols + c;
         sr += h * re[at];
         si += h * im[at];
       }
-      mid_re[c] = sr, mid_im[c] = si;
+      mid_re[q][c] = sr, mid_im[q][c] = si;
     }
-    float* dst_re = out_re + row;
-    float* dst_im = out_im + row;
-    for (int c0 = 0; c0 < cols; c0 += 32) {
-      // The offsets reaching a column of the image from the block's.
-      const int o_lo = std::max(-kb, -(c0 + 31)), o_hi = std::min(kb, cols - 1 - c0);
-      v8 ar[4] = {}, ai[4] = {};
-      for (int o = o_lo; o <= o_hi; ++o) {
-        const float* h = beam_taps + static_cast<std::size_t>(o + kb) * tap_stride + c0;
-        for (int j = 0; j < 4; ++j) {
-          const v8 t = load8(h + 8 * j);
-          ar[j] += t * load8(mid_re + c0 + o + 8 * j);
-          ai[j] += t * load8(mid_im + c0 + o + 8 * j);
-        }
-      }
-      if (c0 + 32 <= cols) {
-        for (int j = 0; j < 4; ++j) store8(dst_re + c0 + 8 * j, ar[j]), store8(dst_im + c0 + 8 * j, ai[j]);
-      } else {
-        alignas(32) float tail_re[32], tail_im[32];
-        for (int j = 0; j < 4; ++j) store8(tail_re + 8 * j, ar[j]), store8(tail_im + 8 * j, ai[j]);
-        for (int j = 0; j < cols - c0; ++j) dst_re[c0 + j] = tail_re[j], dst_im[c0 + j] = tail_im[j];
-      }
+}
+
+// Beam pass of the block of kBeamBlock columns from c0 of NR rows (1 or 2):
+// out_q[c] = sum over the block's offsets o (increasing) of tap o of beam c
+// times mid_q[c + o]. The offsets are those at which some column of the
+// block has a tap that is not 0: the others would add exact zeros. Each tap
+// vector is loaded once for both planes and both rows.
+template <int NR>
+__attribute__((always_inline)) inline void beam_block(int c0, int cols, const int* offsets, int count, const float* beam_taps, int kb, int tap_stride,
+                       float* const* mid_re, float* const* mid_im, float* const* out_re, float* const* out_im) {
+  v8 ar[NR][2], ai[NR][2];
+  for (int q = 0; q < NR; ++q) ar[q][0] = ar[q][1] = ai[q][0] = ai[q][1] = v8{};
+  for (int i = 0; i < count; ++i) {
+    const int o = offsets[i];
+    const float* h = beam_taps + static_cast<std::size_t>(o + kb) * tap_stride + c0;
+    v8 t0, t1;
+    load8(t0, h), load8(t1, h + 8);
+    for (int q = 0; q < NR; ++q) {
+      v8 r0, r1, i0, i1;
+      load8(r0, mid_re[q] + c0 + o), load8(r1, mid_re[q] + c0 + o + 8);
+      load8(i0, mid_im[q] + c0 + o), load8(i1, mid_im[q] + c0 + o + 8);
+      ar[q][0] += t0 * r0;
+      ar[q][1] += t1 * r1;
+      ai[q][0] += t0 * i0;
+      ai[q][1] += t1 * i1;
     }
   }
+  for (int q = 0; q < NR; ++q) {
+    if (c0 + 16 <= cols) {
+      store8(out_re[q] + c0, ar[q][0]), store8(out_re[q] + c0 + 8, ar[q][1]);
+      store8(out_im[q] + c0, ai[q][0]), store8(out_im[q] + c0 + 8, ai[q][1]);
+    } else {
+      alignas(32) float tail_re[16], tail_im[16];
+      store8(tail_re, ar[q][0]), store8(tail_re + 8, ar[q][1]);
+      store8(tail_im, ai[q][0]), store8(tail_im + 8, ai[q][1]);
+      for (int j = 0; j < cols - c0; ++j) out_re[q][c0 + j] = tail_re[j], out_im[q][c0 + j] = tail_im[j];
+    }
+  }
+}
+
+// NR rows from r through the point-spread function: along range into the
+// row buffers, then across beams into out_re, out_im.
+template <int NR>
+__attribute__((always_inline)) inline void spread_rows(int r, int rows, int cols, const float* range_taps, int kr,
+                                                       const float* beam_taps, int kb, int tap_stride,
+                                                       const int* block_first, const int* block_offsets,
+                                                       const float* re, const float* im, float* const* mid_re,
+                                                       float* const* mid_im, float* out_re, float* out_im) {
+  range_rows<NR>(r, rows, cols, range_taps, kr, re, im, mid_re, mid_im);
+  float *dst_re[2], *dst_im[2];
+  for (int q = 0; q < NR; ++q) {
+    dst_re[q] = out_re + static_cast<std::size_t>(r + q) * cols;
+    dst_im[q] = out_im + static_cast<std::size_t>(r + q) * cols;
+  }
+  for (int c0 = 0, b = 0; c0 < cols; c0 += kBeamBlock, ++b)
+    beam_block<NR>(c0, cols, block_offsets + block_first[b], block_first[b + 1] - block_first[b], beam_taps, kb,
+                   tap_stride, mid_re, mid_im, dst_re, dst_im);
+}
+
+// The point-spread function on one look's real and imaginary planes, two
+// rows at a time: along range (rows) from re, im into `row_planes` (two
+// rows of the two planes, each between kb zeros on both sides, of stride
+// tap_stride + 2 kb: re of row r, im of row r, re of row r + 1, im of row
+// r + 1), then across beams (columns, tap o of beam c at beam_taps[(o + kb)
+// tap_stride + c]) into out_re, out_im. Each output is the sum of its taps
+// in increasing offset from 0, as a plain loop over the taps within the
+// image adds them, less terms that are exact zeros (taps that are 0, the
+// padding, the columns past the image), which leave a sum unchanged: the
+// field is finite, so these terms are +-0, and a sum from +0 is never -0.
+// Cloned for AVX-512 and AVX2 (the same bits in every clone: no fused
+// multiply-adds, see CMakeLists.txt).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void point_spread(
+    int rows, int cols, const float* range_taps, int kr, const float* beam_taps, int kb, int tap_stride,
+    const int* block_first, const int* block_offsets, const float* re, const float* im, float* row_planes,
+    float* out_re, float* out_im) {
+  const std::size_t stride = static_cast<std::size_t>(tap_stride) + 2 * kb;
+  float* const mid_re[2] = {row_planes + kb, row_planes + 2 * stride + kb};
+  float* const mid_im[2] = {row_planes + stride + kb, row_planes + 3 * stride + kb};
+  int r = 0;
+  for (; r + 2 <= rows; r += 2)
+    spread_rows<2>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im, mid_re,
+                   mid_im, out_re, out_im);
+  if (r < rows)
+    spread_rows<1>(r, rows, cols, range_taps, kr, beam_taps, kb, tap_stride, block_first, block_offsets, re, im, mid_re,
+                   mid_im, out_re, out_im);
 }
 
 }  // namespace
@@ -316,13 +423,30 @@ SpeckleModel::SpeckleModel(const SonarDescription& d) : d_(d) {
     beam_kernels_[static_cast<std::size_t>(b)] = unit_energy(taps);
   }
   // The same taps laid out per offset across the beams, for the beam pass's
-  // contiguous inner loop, in rows padded with zeros to whole blocks of 32.
-  tap_stride_ = (nb + 31) / 32 * 32;
+  // contiguous inner loop, in rows padded with zeros to whole blocks.
+  tap_stride_ = (nb + kBeamBlock - 1) / kBeamBlock * kBeamBlock;
   beam_taps_.assign(static_cast<std::size_t>(2 * beam_radius_ + 1) * tap_stride_, 0.0f);
   for (int b = 0; b < nb; ++b)
     for (int k = 0; k <= 2 * beam_radius_; ++k)
       beam_taps_[static_cast<std::size_t>(k) * tap_stride_ + b] =
           beam_kernels_[static_cast<std::size_t>(b)][static_cast<std::size_t>(k)];
+  // Per block of the beam pass, the offsets at which one of its beams has a
+  // tap that is not 0 (beyond the fan and under an azimuth pattern's floor
+  // they are 0): the others would add exact zeros.
+  block_first_.assign(1, 0);
+  for (int c0 = 0; c0 < nb; c0 += kBeamBlock) {
+    for (int o = -beam_radius_; o <= beam_radius_; ++o) {
+      bool any = false;
+      for (int b = c0; b < std::min(nb, c0 + kBeamBlock); ++b)
+        any = any || beam_taps_[static_cast<std::size_t>(o + beam_radius_) * tap_stride_ + b] != 0.0f;
+      if (any) block_offsets_.push_back(o);
+    }
+    block_first_.push_back(static_cast<int>(block_offsets_.size()));
+  }
+  // The range taps between two zeros (the range pass's two-row blocks).
+  range_taps_padded_.assign(1, 0.0f);
+  range_taps_padded_.insert(range_taps_padded_.end(), range_kernel_.begin(), range_kernel_.end());
+  range_taps_padded_.push_back(0.0f);
   look_weights_ = weights_of_looks(n.looks);
   tvg_ = row_tvg_gains(d);
   // The receiver noise's frozen part is the same at every frame: drawn once.
@@ -402,7 +526,8 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     for (int k = 0; k < pattern.rows; ++k) {
       const std::size_t i = static_cast<std::size_t>(k) * cols + c;
       const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      if (m > 0) set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
+      if (m > 0 && !buf.anchored[static_cast<std::size_t>(bin_row(m, M)) * nb + b])
+        set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
 }
@@ -439,15 +564,18 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
   // it shapes the echo).
   const std::uint64_t scatterers = noise_math::mix(seed ^ kScattererSalt);
   const float saturated = std::sqrt(static_cast<float>(d_.max_intensity));
-  add_echo(noisy, n, intensity.values.data(), buf.anchored.data(), buf.cell.data(), scatterers, unanchored,
-           saturated, buf.re.data(), buf.im.data());
+  // (The blurred planes, free until the point-spread function, hold the echoes.)
+  add_echo(noisy, buf.echo_count, buf.echo_at.data(), buf.echo_value.data(), buf.echo_anchored.data(),
+           buf.echo_term.data(), scatterers, unanchored, saturated, buf.echo_saturated.data(),
+           buf.echo_saturated.size(), buf.blurred_re.data(), buf.blurred_im.data(), buf.re.data(), buf.im.data());
   // Along range (rows), then across beams (columns), each plane apart, into
   // the blurred planes, which then take the place of re and im.
   const int kb = beam_radius_;
-  buf.row.assign(2 * (static_cast<std::size_t>(tap_stride_) + 2 * kb), 0.0f);
-  point_spread(rows, cols, range_kernel_.data(), static_cast<int>(range_kernel_.size() / 2), beam_taps_.data(), kb,
-               tap_stride_, buf.re.data(), buf.im.data(), buf.row.data(), buf.blurred_re.data(),
-               buf.blurred_im.data());
+  const int kr = static_cast<int>(range_kernel_.size() / 2);
+  buf.row.assign(4 * (static_cast<std::size_t>(tap_stride_) + 2 * kb), 0.0f);
+  point_spread(rows, cols, range_taps_padded_.data() + kr + 1, kr, beam_taps_.data(), kb, tap_stride_,
+               block_first_.data(), block_offsets_.data(), buf.re.data(), buf.im.data(), buf.row.data(),
+               buf.blurred_re.data(), buf.blurred_im.data());
   buf.re.swap(buf.blurred_re);
   buf.im.swap(buf.blurred_im);
 }
@@ -455,6 +583,7 @@ void SpeckleModel::blurred_look(const IntensityImage& intensity, std::int64_t fr
 void SpeckleModel::echo_field(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf,
                               int look) const {
   find_cells(intensity, buf);
+  gather_echoes(intensity.values.size(), intensity.values.data(), buf.anchored.data(), buf.cell.data(), buf);
   blurred_look(intensity, frame, buf, look);
   buf.field.resize(buf.re.size());
   for (std::size_t i = 0; i < buf.re.size(); ++i) buf.field[i] = std::complex<float>(buf.re[i], buf.im[i]);
@@ -468,6 +597,7 @@ void SpeckleModel::echo_power(const IntensityImage& intensity, std::int64_t fram
 void SpeckleModel::power_of_looks(const IntensityImage& intensity, std::int64_t frame, SpeckleBuffers& buf) const {
   const std::size_t n = intensity.values.size();
   buf.power.assign(n, 0.0f);
+  gather_echoes(n, intensity.values.data(), buf.anchored.data(), buf.cell.data(), buf);
   for (std::size_t k = 0; k < look_weights_.size(); ++k) {
     blurred_look(intensity, frame, buf, static_cast<int>(k));
     const float w = static_cast<float>(look_weights_[k]);

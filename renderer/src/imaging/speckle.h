@@ -67,9 +67,16 @@ struct SpeckleBuffers {
   std::vector<Imath::V3d> anchor;        // per pixel: the world point its scatterers sit at (echo_field, echo_power)
   std::vector<std::uint8_t> anchored;    // per pixel: 1 when it has a world point
   std::vector<std::uint64_t> cell;       // per anchored pixel: its scatterer cell's hash term
+  // The echo pixels (positive intensity), the first echo_count entries: pixel, intensity, anchored, draw's term.
+  std::vector<std::size_t> echo_at;
+  std::vector<float> echo_value;
+  std::vector<std::uint64_t> echo_anchored;  // all ones: anchored
+  std::vector<std::uint64_t> echo_term;
+  std::size_t echo_count = 0;
+  std::vector<std::size_t> echo_saturated;  // the echoes of intensity +inf (saturating)
   std::vector<std::complex<float>> field;  // one look's complex amplitude
   std::vector<float> re, im, blurred_re, blurred_im;  // its planes, before and after the point-spread function
-  std::vector<float> row;    // one row between the range and the beam pass (both planes, zero-padded)
+  std::vector<float> row;    // two rows between the range and the beam pass (both planes, zero-padded)
   std::vector<float> power;  // the looks' weighted mean power
 };
 
@@ -123,6 +130,10 @@ class SpeckleModel {
   std::vector<float> beam_taps_;
   int beam_radius_ = 0;
   int tap_stride_ = 0;
+  // Per block of the beam pass's columns b: its offsets with a tap that is
+  // not 0, block_offsets_[block_first_[b] .. block_first_[b + 1]).
+  std::vector<int> block_first_, block_offsets_;
+  std::vector<float> range_taps_padded_;  // 0, the range taps, 0
   // Per look: the receiver noise's frozen part (noise.frame_correlation > 0)
   // of every pixel, real and imaginary planes, drawn once per run (the same
   // at every frame); empty when there is none.

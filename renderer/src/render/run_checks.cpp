@@ -120,10 +120,11 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   const std::uint64_t azimuth_thread_term = d.azimuth_pattern != AzimuthPattern::None ? pixels + 4 * d.beams : 0;
   // The speckle model's per-thread planes (anchored flag, cell term, the
   // field's planes before and after the point-spread function, the power:
-  // 29 bytes a pixel) and, shared, its receiver noise's frozen part (drawn
-  // once per run: 8 bytes a pixel a look).
+  // 29 bytes a pixel; the echo pixels' list, drawn from at every look: pixel,
+  // term, intensity and anchored mask, 28 more) and, shared, its receiver
+  // noise's frozen part (drawn once per run: 8 bytes a pixel a look).
   const bool speckle = d.noise.model == NoiseModel::Speckle;
-  const std::uint64_t speckle_thread_term = speckle ? pixels * 29 : 0;
+  const std::uint64_t speckle_thread_term = speckle ? pixels * (29 + 28) : 0;
   const std::uint64_t looks = static_cast<std::uint64_t>(std::ceil(d.noise.looks - 1e-12));
   const std::uint64_t speckle_term =
       speckle && d.noise.receiver_noise > 0.0 && d.noise.frame_correlation > 0.0 ? pixels * 8 * looks : 0;

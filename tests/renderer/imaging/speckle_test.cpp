@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <vector>
 
 #include "acquisition/ray_caster.h"
@@ -112,6 +113,44 @@ TEST(Speckle, RayleighAmplitudeMomentsOnAConstantEcho) {
   EXPECT_NEAR(power / intensity, 1.0, 0.02);                        // E|U|^2 = I
   EXPECT_NEAR(mean / std::sqrt(intensity), std::sqrt(kPi) / 2, 0.01);  // Rayleigh mean
   EXPECT_NEAR(std::sqrt(power - mean * mean) / mean, std::sqrt(4 / kPi - 1), 0.01);  // 0.523
+}
+
+TEST(Speckle, ASaturatingEchoSpreadsAsTheKernelsOuterProduct) {
+  // One pixel of intensity +inf among zeros, no receiver noise: its field
+  // is sqrt(intensity.max), real, and the point-spread function spreads it
+  // to pixel (r, c) as range tap (r0 - r) times beam c's tap (c0 - c); the
+  // other pixels stay 0. Wide kernels (5 bins, 4 beams) and an odd number
+  // of rows and beams reach the passes' blocks and tails.
+  const int rows = 41, cols = 37, r0 = 20, c0 = 17;
+  SonarDescription d = speckle_sonar(rows, cols);
+  d.noise.range_resolution_m = 0.05;
+  d.noise.beam_width_deg = 1.0;
+  d.max_intensity = 255.0;
+  const SpeckleModel model(d);
+  SpeckleBuffers buf;
+  independent_anchors(model, rows, cols, buf);
+  IntensityImage image = constant(rows, cols, 0.0f);
+  image.values[static_cast<std::size_t>(r0) * cols + c0] = std::numeric_limits<float>::infinity();
+  model.echo_field(image, 0, buf);
+  const int kr = static_cast<int>(model.range_kernel().size() / 2);
+  const int kb = static_cast<int>(model.beam_kernel(0).size() / 2);
+  ASSERT_GE(kr, 3);
+  ASSERT_GE(kb, 3);
+  const double top = std::sqrt(255.0);
+  int spread = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const std::complex<float> u = buf.field[static_cast<std::size_t>(r) * cols + c];
+      const bool reached = std::abs(r0 - r) <= kr && std::abs(c0 - c) <= kb;
+      const double expected =
+          reached ? top * model.range_kernel()[static_cast<std::size_t>(r0 - r + kr)] *
+                        model.beam_kernel(c)[static_cast<std::size_t>(c0 - c + kb)]
+                  : 0.0;
+      EXPECT_NEAR(u.real(), expected, 1e-6 * top) << r << ", " << c;
+      EXPECT_EQ(u.imag(), 0.0f) << r << ", " << c;
+      spread += u.real() != 0.0f;
+    }
+  EXPECT_EQ(spread, (2 * kr + 1) * (2 * kb + 1));
 }
 
 TEST(Speckle, LooksDivideThePowersStdOverMeanBySqrtOfTheirNumber) {

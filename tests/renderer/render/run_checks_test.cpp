@@ -82,8 +82,9 @@ TEST(RunMemory, FootprintRaysPerThread) {
 
 // The speckle model's planes: 29 bytes a pixel a thread (anchored flag,
 // cell term, two planes before and two after the point-spread function, the
-// power) and, with a frozen receiver noise, 8 bytes a pixel a look shared
-// (ceil(1.5) = 2 looks).
+// power), the echo pixels' list (pixel 8, term 8, intensity 4, anchored mask
+// 8 bytes: 28 more) and, with a frozen receiver noise, 8 bytes a pixel a look
+// shared (ceil(1.5) = 2 looks).
 TEST(RunMemory, SpecklePlanesAndFrozenNoise) {
   SonarDescription d;
   d.beams = 96;
@@ -93,8 +94,8 @@ TEST(RunMemory, SpecklePlanesAndFrozenNoise) {
   d.noise.model = NoiseModel::Speckle;
   d.noise.looks = 1.5;
   const MemoryEstimate speckle = estimate_run_memory(Scene{}, d, FrameOutputs{}, layers_needed(d), 2);
-  EXPECT_EQ(speckle.per_thread, paper.per_thread + pixels * 29);
-  EXPECT_EQ(speckle.bytes, paper.bytes + 2 * pixels * 29);
+  EXPECT_EQ(speckle.per_thread, paper.per_thread + pixels * 57);
+  EXPECT_EQ(speckle.bytes, paper.bytes + 2 * pixels * 57);
   d.noise.receiver_noise = 0.5;
   d.noise.frame_correlation = 0.5;
   const MemoryEstimate frozen = estimate_run_memory(Scene{}, d, FrameOutputs{}, layers_needed(d), 2);
