@@ -490,9 +490,12 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
   const double per_spacing = 1.0 / spacing_;
   const RangeBinner binner(d_);
   const Rotation to_world(pose.orientation);
+  // Only echo pixels (positive intensity) draw from their cell: the others
+  // are left unanchored, at no cost.
+  const float* values = intensity.values.data();
   const auto set = [&](int m, int b, const Imath::V3d& x) {
     const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
-    if (!buf.anchored[i]) {
+    if (!buf.anchored[i] && values[i] > 0.0f) {
       buf.cell[i] = cell_term(x, per_spacing);
       buf.anchored[i] = 1;
     }
@@ -526,7 +529,8 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     for (int k = 0; k < pattern.rows; ++k) {
       const std::size_t i = static_cast<std::size_t>(k) * cols + c;
       const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      if (m > 0 && !buf.anchored[static_cast<std::size_t>(bin_row(m, M)) * nb + b])
+      const std::size_t at = m > 0 ? static_cast<std::size_t>(bin_row(m, M)) * nb + b : 0;
+      if (m > 0 && !buf.anchored[at] && values[at] > 0.0f)
         set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
