@@ -490,15 +490,19 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
   const double per_spacing = 1.0 / spacing_;
   const RangeBinner binner(d_);
   const Rotation to_world(pose.orientation);
-  // Only echo pixels (positive intensity) draw from their cell: the others
-  // are left unanchored, at no cost.
+  // Bin m of beam b's pixel when it still needs a cell, else npos: it has
+  // one already, or no echo (only echo pixels draw from their cell; the
+  // others are left unanchored, at no cost). The callers work out a
+  // pixel's world point only when it needs one.
+  constexpr std::size_t npos = static_cast<std::size_t>(-1);
   const float* values = intensity.values.data();
-  const auto set = [&](int m, int b, const Imath::V3d& x) {
+  const auto needs_cell = [&](int m, int b) {
     const std::size_t i = static_cast<std::size_t>(bin_row(m, M)) * nb + b;
-    if (!buf.anchored[i] && values[i] > 0.0f) {
-      buf.cell[i] = cell_term(x, per_spacing);
-      buf.anchored[i] = 1;
-    }
+    return !buf.anchored[i] && values[i] > 0.0f ? i : npos;
+  };
+  const auto set = [&](std::size_t i, const Imath::V3d& x) {
+    buf.cell[i] = cell_term(x, per_spacing);
+    buf.anchored[i] = 1;
   };
   for (int b = 0; b < nb; ++b) {
     const int c = b * pattern.azimuth_samples + pattern.azimuth_samples / 2;  // the beam's centre column
@@ -519,7 +523,9 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
         const double lo = std::min(r, rp), hi = std::max(r, rp);
         const int first = std::max(1, static_cast<int>(std::floor((lo - r_min) / bin + 0.5)) + 1);
         const int last = std::min(M, static_cast<int>(std::floor((hi - r_min) / bin + 0.5)));
-        for (int m = first; m <= last; ++m) set(m, b, xp + (x - xp) * ((r_min + (m - 0.5) * bin - rp) / (r - rp)));
+        for (int m = first; m <= last; ++m)
+          if (const std::size_t at = needs_cell(m, b); at != npos)
+            set(at, xp + (x - xp) * ((r_min + (m - 0.5) * bin - rp) / (r - rp)));
       }
       previous = true;
       rp = r;
@@ -529,9 +535,9 @@ void SpeckleModel::find_anchors(const IntensityImage& intensity, const RayPatter
     for (int k = 0; k < pattern.rows; ++k) {
       const std::size_t i = static_cast<std::size_t>(k) * cols + c;
       const int m = rays.hit[i] ? binner(rays.range[i]) : 0;
-      const std::size_t at = m > 0 ? static_cast<std::size_t>(bin_row(m, M)) * nb + b : 0;
-      if (m > 0 && !buf.anchored[at] && values[at] > 0.0f)
-        set(m, b, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
+      if (m == 0) continue;
+      if (const std::size_t at = needs_cell(m, b); at != npos)
+        set(at, pose.position + to_world(pattern.directions[i]) * (r_min + (m - 0.5) * bin));
     }
   }
 }
