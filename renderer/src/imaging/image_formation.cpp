@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -706,25 +705,24 @@ class FootprintSplatter {
   // shading or a beam pattern that varies kappa end the run there).
   struct PlaneRun {
     bool open = false, textured = false;
-    Ray start, end;
-    RayPlane plane;  // the common plane of its first interval
-    double kappa = 0.0;  // its first ray's (textured: without the reflectivity); NaN: it takes no other interval
+    bool extensible = false;  // its first interval's two rays agree on kappa: it may take others
+    Sample start, end;        // its first and last rays (splatting reads their samples alone)
+    RayPlane plane;           // the common plane of its first interval
+    double kappa = 0.0;       // its first ray's (textured: without the reflectivity)
     double s_start = 0.0, s_end = 0.0;  // the ends' distances along the plane's line in the column's plane
   };
   static constexpr double kRunNormal = 5e-9;  // 1 - cos of the angle between two planes' normals
   static constexpr double kRunPlane = 1e-5;   // relative difference of their distances
   static constexpr double kRunKappa = 1e-6;   // relative difference of two rays' kappa
-  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   static constexpr float kRunAffine = 1e-3f;  // texture coordinates off the run's line (see extend())
 
   // A ray's kappa on plane P (textured: without the reflectivity).
-  double ray_kappa(const Ray& r, const RayPlane& P, bool textured) const {
-    const double c = r.s.dir.dot(P.m);
-    return textured ? r.s.density * r.s.shade / c : kappa(r.s, c);
+  double ray_kappa(const Sample& s, const RayPlane& P, bool textured) const {
+    const double c = s.dir.dot(P.m);
+    return textured ? s.density * s.shade / c : kappa(s, c);
   }
   // The interval's kappa as integrate() takes it for a Plane join.
-  double plane_kappa(const Ray& ra, const Ray& rb, const RayPlane& P, bool textured) const {
-    const Sample &a = ra.s, &b = rb.s;
+  double plane_kappa(const Sample& a, const Sample& b, const RayPlane& P, bool textured) const {
     const double ca = a.dir.dot(P.m), cb = b.dir.dot(P.m);
     return textured ? 0.5 * (a.density * a.shade / ca + b.density * b.shade / cb)
                     : 0.5 * (kappa(a, ca) + kappa(b, cb));
@@ -737,26 +735,26 @@ class FootprintSplatter {
   }
   void open(PlaneRun& run, const Ray& ra, const Ray& rb, const Interval& iv, const Imath::V2d& axis) const {
     run.open = true;
-    run.start = ra;
-    run.end = rb;
+    run.start = ra.s;
+    run.end = rb.s;
     run.plane = iv.A;
     run.textured = textured_between(ra.s, rb.s);
-    run.kappa = ray_kappa(ra, iv.A, run.textured);
-    if (!(std::abs(ray_kappa(rb, iv.A, run.textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) run.kappa = kNaN;
+    run.kappa = ray_kappa(ra.s, iv.A, run.textured);
+    run.extensible = std::abs(ray_kappa(rb.s, iv.A, run.textured) - run.kappa) <= kRunKappa * std::abs(run.kappa);
     run.s_start = along_line(ra.s, iv.A, axis);
     run.s_end = along_line(rb.s, iv.A, axis);
   }
   // Whether the interval (ra, rb), whose ra ends the run, continues it; if so, it does.
   bool extend(PlaneRun& run, const Ray& ra, const Ray& rb, const Interval& iv, const Imath::V2d& axis) const {
-    if (!run.open || ra.s.surface != run.start.s.surface) return false;
+    if (!run.open || !run.extensible || ra.s.surface != run.start.surface) return false;
     const RayPlane& P = run.plane;
     if (!(1.0 - iv.A.m.dot(P.m) <= kRunNormal) || !(std::abs(iv.A.p - P.p) <= kRunPlane * P.p)) return false;
     const bool textured = textured_between(ra.s, rb.s);
     if (textured != run.textured) return false;
-    if (!(std::abs(ray_kappa(rb, P, textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) return false;
+    if (!(std::abs(ray_kappa(rb.s, P, textured) - run.kappa) <= kRunKappa * std::abs(run.kappa))) return false;
     const double s_b = along_line(rb.s, P, axis);
     if (textured) {
-      const Sample &t0 = run.start.s, &t1 = ra.s, &t = rb.s;
+      const Sample &t0 = run.start, &t1 = ra.s, &t = rb.s;
       if (t.map != t0.map) return false;
       const double span = run.s_end - run.s_start;
       if (!(std::abs(span) > 0.0)) return false;
@@ -772,7 +770,7 @@ class FootprintSplatter {
           !(off_line(t0.uv_dtheta, t1.uv_dtheta, t.uv_dtheta) <= kRunAffine * t.uv_dtheta.length()))
         return false;
     }
-    run.end = rb;
+    run.end = rb.s;
     run.s_end = s_b;
     return true;
   }
@@ -780,9 +778,9 @@ class FootprintSplatter {
   void close(PlaneRun& run, const Imath::V2d& axis, int beam) {
     if (!run.open) return;
     run.open = false;
-    const Sample &a = run.start.s, &b = run.end.s;
+    const Sample &a = run.start, &b = run.end;
     from_mesh(a.surface);
-    const double K = plane_kappa(run.start, run.end, run.plane, run.textured);
+    const double K = plane_kappa(a, b, run.plane, run.textured);
     if (run.textured)
       splat_on_plane(run.plane, a.dir, b.dir, K, axis, beam, &a, &b);
     else
