@@ -358,7 +358,8 @@ __attribute__((target("default"))) float padded_grid_sum(const PaddedGrid& g) {
 struct TexelPairs {
   __m256 first, second;
 };
-__attribute__((target("avx2"))) inline TexelPairs texel_pairs(const float* p, const int* at) {
+template <class Offset>
+__attribute__((target("avx2"))) inline TexelPairs texel_pairs(const float* p, const Offset* at) {
   const auto two = [](const float* p0, const float* p1) __attribute__((target("avx2"))) {
     return _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p0)),
                         reinterpret_cast<const __m64*>(p1));
@@ -409,6 +410,146 @@ __attribute__((target("avx2"))) float padded_grid_sum(const PaddedGrid& g) {
   alignas(32) float s[8];
   _mm256_store_ps(s, sums);
   return combine_sums(s);
+}
+
+// What the batch path reads of level 0 when it is padded (Repeat, at least
+// kPadMin texels a side): the red channel with its border, its texels per
+// unit of u and v, and its taps per texel.
+struct PaddedLevel {
+  const float* red;  // texel (0, 0), `pad` rows and columns into the padded array
+  int pitch, pad;
+  float per_u, per_v, taps_per_texel;
+};
+
+// The means of footprints f[0..n), n <= 8, one a lane, that
+// FootprintFilter::average() takes as a tap grid on the padded level 0 (the
+// footprint finite, its shorter edge at most 2 texels, its longer at most
+// kMaxSamples): their means into out, and a bit set per lane written; the
+// caller takes the others one by one. Without AVX2: none.
+__attribute__((target("default"))) unsigned padded_means(const PaddedLevel&, const FootprintFilter::Footprint*, int,
+                                                         float*) {
+  return 0u;
+}
+
+// With AVX2 every step of average() and padded_grid_sum is done for eight
+// footprints side by side, by the same operations on each lane as there
+// (the same rounding: the same bits): the set-up (edge lengths, tap
+// counts, steps, the grid's first position), then the taps k = 0, 1, ...
+// of all lanes at once, tap k of a lane added to its partial sum k mod 8,
+// lanes whose grid has fewer taps keeping their sums, then the partial sums
+// combined in combine_sums' order and divided by the tap count.
+__attribute__((target("avx2"))) unsigned padded_means(const PaddedLevel& l, const FootprintFilter::Footprint* f, int n,
+                                                      float* out) {
+  constexpr int kMaxTaps = static_cast<int>(FootprintFilter::kMaxSamples * FootprintFilter::kMaxTapsPerTexel);
+  alignas(32) float in[6][8];
+  for (int k = 0; k < 8; ++k) {
+    const FootprintFilter::Footprint& p = f[k < n ? k : n - 1];
+    in[0][k] = p.centre.x, in[1][k] = p.centre.y, in[2][k] = p.a.x, in[3][k] = p.a.y, in[4][k] = p.b.x,
+    in[5][k] = p.b.y;
+  }
+  const __m256 cx = _mm256_load_ps(in[0]), cy = _mm256_load_ps(in[1]), ax = _mm256_load_ps(in[2]),
+               ay = _mm256_load_ps(in[3]), bx = _mm256_load_ps(in[4]), by = _mm256_load_ps(in[5]);
+  const __m256 sign = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const auto abs = [&](__m256 v) __attribute__((target("avx2"))) { return _mm256_and_ps(v, sign); };
+  // average(): finite input (NaN fails the comparisons).
+  const __m256 big = _mm256_set1_ps(1e30f);
+  __m256 ok = _mm256_and_ps(
+      _mm256_cmp_ps(_mm256_add_ps(_mm256_add_ps(_mm256_add_ps(abs(ax), abs(ay)), abs(bx)), abs(by)), big, _CMP_LT_OQ),
+      _mm256_cmp_ps(_mm256_add_ps(abs(cx), abs(cy)), big, _CMP_LT_OQ));
+  // The edges in texels (texels()), small on level 0.
+  const __m256 per_u = _mm256_set1_ps(l.per_u), per_v = _mm256_set1_ps(l.per_v);
+  const auto length = [&](__m256 ex, __m256 ey) __attribute__((target("avx2"))) {
+    const __m256 x = _mm256_mul_ps(ex, per_u), y = _mm256_mul_ps(ey, per_v);
+    return _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)));
+  };
+  const __m256 ta = length(ax, ay), tb = length(bx, by);
+  ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_min_ps(ta, tb), _mm256_set1_ps(2.0f), _CMP_LE_OQ));
+  ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_max_ps(ta, tb),
+                                       _mm256_set1_ps(static_cast<float>(FootprintFilter::kMaxSamples)), _CMP_LE_OQ));
+  const unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(ok)) & ((1u << n) - 1u);
+  if (!mask) return 0u;
+  // The taps along each edge.
+  const __m256 per = _mm256_set1_ps(l.taps_per_texel), half = _mm256_set1_ps(0.5f);
+  const __m256i one = _mm256_set1_epi32(1);
+  const auto taps = [&](__m256 t) __attribute__((target("avx2"))) {
+    const __m256i c =
+        _mm256_cvttps_epi32(_mm256_add_ps(_mm256_min_ps(_mm256_mul_ps(t, per), _mm256_set1_ps(256.0f)), half));
+    return _mm256_max_epi32(_mm256_min_epi32(c, _mm256_set1_epi32(kMaxTaps)), one);
+  };
+  // Lanes not taken get a grid of one tap at texel (0, 0).
+  const __m256i oki = _mm256_castps_si256(ok);
+  const __m256i na = _mm256_blendv_epi8(one, taps(ta), oki), nb = _mm256_blendv_epi8(one, taps(tb), oki);
+  const __m256 fna = _mm256_cvtepi32_ps(na), fnb = _mm256_cvtepi32_ps(nb);
+  const __m256 sax = _mm256_div_ps(ax, fna), say = _mm256_div_ps(ay, fna), sbx = _mm256_div_ps(bx, fnb),
+               sby = _mm256_div_ps(by, fnb);
+  // first = centre - (a - step_a) / 2 - (b - step_b) / 2, then texel
+  // positions (first - floor(first)) n - 1/2 (floor_of).
+  const auto first = [&](__m256 c, __m256 e, __m256 se, __m256 g, __m256 sg) __attribute__((target("avx2"))) {
+    return _mm256_sub_ps(_mm256_sub_ps(c, _mm256_mul_ps(_mm256_sub_ps(e, se), half)),
+                         _mm256_mul_ps(_mm256_sub_ps(g, sg), half));
+  };
+  const __m256 large = _mm256_set1_ps(8388608.0f), unit = _mm256_set1_ps(1.0f);
+  const auto floor = [&](__m256 c) __attribute__((target("avx2"))) {
+    const __m256 t = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(c));
+    const __m256 fl = _mm256_sub_ps(t, _mm256_and_ps(_mm256_cmp_ps(t, c, _CMP_GT_OQ), unit));
+    return _mm256_blendv_ps(c, fl, _mm256_cmp_ps(abs(c), large, _CMP_LT_OQ));
+  };
+  const __m256 fw = _mm256_set1_ps(l.per_u), fh = _mm256_set1_ps(l.per_v);
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 px = first(cx, ax, sax, bx, sbx), py = first(cy, ay, say, by, sby);
+  const __m256 x0 = _mm256_blendv_ps(zero, _mm256_sub_ps(_mm256_mul_ps(_mm256_sub_ps(px, floor(px)), fw), half), ok);
+  const __m256 y0 = _mm256_blendv_ps(zero, _mm256_sub_ps(_mm256_mul_ps(_mm256_sub_ps(py, floor(py)), fh), half), ok);
+  const __m256 xa = _mm256_blendv_ps(zero, _mm256_mul_ps(sax, fw), ok),
+               ya = _mm256_blendv_ps(zero, _mm256_mul_ps(say, fh), ok);
+  const __m256 xb = _mm256_blendv_ps(zero, _mm256_mul_ps(sbx, fw), ok),
+               yb = _mm256_blendv_ps(zero, _mm256_mul_ps(sby, fh), ok);
+  // The taps (padded_grid_sum, a lane per footprint), tap k of every lane
+  // at once: its grid indices (i, j) kept as floats, counted on in grid
+  // order up to the lane's last tap, where they stay (the lane then keeps
+  // its sums); its texel, as padded_tap finds it, by the truncation t of
+  // x + 32 (x > -pad), at offset (t_y - 32 + pad) pitch + t_x - 32 + pad
+  // from the padded array's first float (never negative).
+  const __m256i count = _mm256_mullo_epi32(na, nb);
+  alignas(32) int counts[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(counts), count);
+  int taps_max = 1;
+  for (int k = 0; k < 8; ++k)
+    if (mask & (1u << k)) taps_max = std::max(taps_max, counts[k]);
+  const __m256i row = _mm256_set1_epi32(l.pitch), shift = _mm256_set1_epi32((32 - l.pad) * (l.pitch + 1));
+  const __m256 k32 = _mm256_set1_ps(32.0f);
+  const float* base = l.red - l.pad * (static_cast<std::ptrdiff_t>(l.pitch) + 1);
+  alignas(32) unsigned at[8];
+  alignas(32) __m256 sums[8] = {zero, zero, zero, zero, zero, zero, zero, zero};
+  __m256 fi = zero, fj = zero;
+  for (int k = 0; k < taps_max; ++k) {
+    const __m256 x = _mm256_add_ps(_mm256_add_ps(x0, _mm256_mul_ps(fi, xa)), _mm256_mul_ps(fj, xb));
+    const __m256 y = _mm256_add_ps(_mm256_add_ps(y0, _mm256_mul_ps(fi, ya)), _mm256_mul_ps(fj, yb));
+    const __m256i tx = _mm256_cvttps_epi32(_mm256_add_ps(x, k32)), ty = _mm256_cvttps_epi32(_mm256_add_ps(y, k32));
+    const __m256 fx = _mm256_sub_ps(x, _mm256_sub_ps(_mm256_cvtepi32_ps(tx), k32));
+    const __m256 fy = _mm256_sub_ps(y, _mm256_sub_ps(_mm256_cvtepi32_ps(ty), k32));
+    const __m256i offset = _mm256_sub_epi32(_mm256_add_epi32(_mm256_mullo_epi32(ty, row), tx), shift);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(at), offset);
+    const TexelPairs a = texel_pairs(base, at), b = texel_pairs(base + l.pitch, at);
+    const __m256 top = _mm256_add_ps(a.first, _mm256_mul_ps(fx, _mm256_sub_ps(a.second, a.first)));
+    const __m256 bottom = _mm256_add_ps(b.first, _mm256_mul_ps(fx, _mm256_sub_ps(b.second, b.first)));
+    const __m256 value = _mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bottom, top)));
+    __m256& sum = sums[k & 7];
+    sum = _mm256_blendv_ps(sum, _mm256_add_ps(sum, value),
+                           _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_set1_epi32(k))));
+    // On to tap k + 1 where there is one.
+    const __m256 next = _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_set1_epi32(k + 1))), unit);
+    const __m256 j1 = _mm256_add_ps(fj, next);
+    const __m256 wrap = _mm256_cmp_ps(j1, fnb, _CMP_EQ_OQ);
+    fj = _mm256_andnot_ps(wrap, j1);
+    fi = _mm256_add_ps(fi, _mm256_and_ps(wrap, unit));
+  }
+  const __m256 total = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(sums[0], sums[4]), _mm256_add_ps(sums[2], sums[6])),
+                                     _mm256_add_ps(_mm256_add_ps(sums[1], sums[5]), _mm256_add_ps(sums[3], sums[7])));
+  alignas(32) float mean[8];
+  _mm256_store_ps(mean, _mm256_div_ps(total, _mm256_cvtepi32_ps(count)));
+  for (int k = 0; k < n; ++k)
+    if (mask & (1u << k)) out[k] = mean[k];
+  return mask;
 }
 
 }  // namespace
@@ -504,6 +645,25 @@ float FootprintFilter::average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) co
   const Imath::V2f first = centre - (a - step_a) * 0.5f - (b - step_b) * 0.5f;
   return repeat_ ? grid_mean<true>(l, first, step_a, step_b, na, nb)
                  : grid_mean<false>(l, first, step_a, step_b, na, nb);
+}
+
+void FootprintFilter::average(const Footprint* footprints, std::size_t n, float* out) const {
+  const Level* l0 = levels_.empty() ? nullptr : &levels_[0];
+  if (!repeat_ || !l0 || !l0->padded) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = average(footprints[i].centre, footprints[i].a, footprints[i].b);
+    return;
+  }
+  static_assert(kPad < 32, "truncation of x + 32 is floor(x) + 32 inside the padding");
+  const PaddedLevel padded{l0->red, l0->pitch, kPad, l0->per_u, l0->per_v, l0->taps_per_texel};
+  for (std::size_t first = 0; first < n; first += 8) {
+    const int lanes = static_cast<int>(std::min<std::size_t>(8, n - first));
+    const unsigned done = padded_means(padded, footprints + first, lanes, out + first);
+    for (int k = 0; k < lanes; ++k)
+      if (!(done & (1u << k))) {
+        const Footprint& f = footprints[first + static_cast<std::size_t>(k)];
+        out[first + static_cast<std::size_t>(k)] = average(f.centre, f.a, f.b);
+      }
+  }
 }
 
 }  // namespace sonar

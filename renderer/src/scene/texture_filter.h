@@ -99,6 +99,16 @@ class FootprintFilter {
   // gives 0.
   float average(Imath::V2f centre, Imath::V2f a, Imath::V2f b) const;
 
+  // average() of n footprints at once, into out[0..n): the same values, bit
+  // for bit, faster. On a padded level 0 (a texture that repeats on both
+  // axes, at least kPadMin texels a side) eight tap grids are set up and
+  // summed side by side, a footprint a vector lane (with AVX2); footprints
+  // that take another path are taken one by one.
+  struct Footprint {
+    Imath::V2f centre, a, b;
+  };
+  void average(const Footprint* footprints, std::size_t n, float* out) const;
+
   // The tap grid's taps per texel on level k (kMinTapsPerTexel to kMaxTapsPerTexel).
   float taps_per_texel(int k) const { return levels_.at(static_cast<std::size_t>(k)).taps_per_texel; }
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numeric>
 #include <vector>
 
@@ -343,6 +344,65 @@ TEST(FootprintFilter, SmallFootprintsOnASmoothCosineKeepTheStudysBound) {
   // Bound: 0.4 %.
   const double e = cosine_rms_error(0.2, 2.0, 1.0, 8.0);
   EXPECT_LT(e, 0.004) << e;
+}
+
+TEST(FootprintFilter, BatchAverageIsTheOneByOneMeanBitForBit) {
+  // The batch average takes small footprints on a padded level eight at a
+  // time (a footprint a lane with AVX2) and the rest one by one: every
+  // footprint's mean must be average()'s, to the bit, whatever its path
+  // (the tap grid, the exact path, a segment or point, a coarser level of a
+  // texture that does not repeat, bad input) and its place in the batch
+  // (batches of 1 to 37: whole and partial runs of eight, lanes of
+  // different tap counts side by side). average() is held to closed forms
+  // by the tests above.
+  const Texture noise = white_noise(64, 48, 11);
+  Texture clamped = white_noise(40, 40, 5);
+  clamped.wrap_s = WrapMode::ClampToEdge;
+  const Texture tiny = white_noise(8, 8, 3);  // too small to be padded
+  std::uint64_t state = 17;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<float>(static_cast<double>(state >> 11) / 9007199254740992.0);
+  };
+  for (const Texture* t : std::vector<const Texture*>{&noise, &clamped, &tiny}) {
+    const FootprintFilter f(*t);
+    const float texel = 1.0f / static_cast<float>(t->width);
+    std::vector<FootprintFilter::Footprint> all;
+    for (int i = 0; i < 600; ++i) {
+      const float th = 6.2831853f * uniform();
+      // Mostly the sonar's scale (0.3-2.5 texels by 0.5-3.5), some large
+      // (exact path), some degenerate, a few bad.
+      const int kind = i % 10;
+      float la = 0.3f + 2.2f * uniform(), lb = 0.5f + 3.0f * uniform();
+      if (kind == 7) la *= 20.0f, lb *= 20.0f;
+      if (kind == 8) la = 0.0f;
+      const V2f a(la * std::cos(th) * texel, la * std::sin(th) * texel);
+      const V2f b(-lb * std::sin(th) * texel, lb * std::cos(th) * texel);
+      V2f c(4.0f * uniform() - 2.0f, 4.0f * uniform() - 2.0f);
+      if (kind == 6) {
+        // Along the texture's axes from a texel centre: taps a third of a
+        // texel apart, some on texel lines to float rounding (where the
+        // truncation that finds a tap's texel decides which side it is on).
+        const float x = std::floor(uniform() * static_cast<float>(t->width)) + 0.5f;
+        const float y = std::floor(uniform() * static_cast<float>(t->height)) + 0.5f;
+        c = V2f(x * texel, y / static_cast<float>(t->height));
+        all.push_back({c, V2f(texel, 0.0f), V2f(0.0f, 2.0f / static_cast<float>(t->height))});
+        continue;
+      }
+      if (kind == 9) c = i % 20 == 9 ? V2f(NAN, 0.5f) : V2f(3e7f, -1e8f);
+      all.push_back({c, a, b});
+    }
+    for (std::size_t start = 0, n = 1; start + n <= all.size(); start += n, n = n % 37 + 1) {
+      std::vector<float> out(n, -1.0f);
+      f.average(all.data() + start, n, out.data());
+      for (std::size_t k = 0; k < n; ++k) {
+        const FootprintFilter::Footprint& p = all[start + k];
+        const float one = f.average(p.centre, p.a, p.b);
+        EXPECT_EQ(std::memcmp(&out[k], &one, sizeof one), 0)
+            << t->width << "x" << t->height << " footprint " << start + k << ": " << out[k] << " against " << one;
+      }
+    }
+  }
 }
 
 TEST(FootprintFilter, BadInputGivesZeroNotGarbage) {
