@@ -239,6 +239,9 @@ class FootprintSplatter {
     }
     for (int col = 0; col < cols; ++col)
       close(runs[static_cast<std::size_t>(col)], column_axes[static_cast<std::size_t>(col)], beam_of(col));
+    if constexpr (!kRecord) {
+      if (pending_.n) flush();
+    }
   }
 
   // The depth jumps, in the order run() visits intervals.
@@ -434,8 +437,43 @@ class FootprintSplatter {
   }
 
   void add(int m, int beam, double value) {
-    deposit_echo<kRecord>(*sums_, echoes_, static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam, value,
-                 [this]() -> const SpanEcho& { return where_; });
+    if constexpr (!kRecord) {
+      if (pending_.n) flush();
+    }
+    deposit_echo<kRecord>(*sums_, echoes_, pixel_of(m, beam), value, [this]() -> const SpanEcho& { return where_; });
+  }
+  std::size_t pixel_of(int m, int beam) const { return static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam; }
+
+  // Textured bins whose footprint means are still to take (runs that record
+  // no echoes): each bin's footprint, pixel and mass times the material's
+  // factor, in the order of their deposits. The means are taken together
+  // (FootprintFilter's batch average: the same values) and added to their
+  // pixels in that order when the buffer is full, when another texture's
+  // bin comes, before any other deposit and at the end of run(): every
+  // pixel's sum gets its additions in the same order as one by one.
+  struct PendingBins {
+    static constexpr std::size_t kSize = 64;
+    const FootprintFilter* filter = nullptr;
+    std::size_t n = 0;
+    FootprintFilter::Footprint footprint[kSize];
+    std::size_t pixel[kSize];
+    double mass[kSize];
+    float mean[kSize];
+  };
+  void flush() {
+    PendingBins& p = pending_;
+    p.filter->average(p.footprint, p.n, p.mean);
+    for (std::size_t k = 0; k < p.n; ++k) (*sums_)[p.pixel[k]] += p.mass[k] * p.mean[k];
+    p.n = 0;
+  }
+  void defer(const FootprintFilter* filter, const FootprintFilter::Footprint& f, int m, int beam, double mass) {
+    PendingBins& p = pending_;
+    if (p.n && p.filter != filter) flush();
+    p.filter = filter;
+    p.footprint[p.n] = f;
+    p.pixel[p.n] = pixel_of(m, beam);
+    p.mass[p.n++] = mass;
+    if (p.n == PendingBins::kSize) flush();
   }
   // What the deposits that follow come from, when echoes are recorded: the
   // mesh, the plane and its side (each span's sines are set per bin).
@@ -495,10 +533,14 @@ class FootprintSplatter {
     Imath::V2f uv_a, duv, across_a, dacross;
     // The interval's parameter t (0 at a, 1 at b).
     double at(double g, double r) const { return (side * r * g - s_a) * inv_span; }
-    void deposit(FootprintSplatter& s, int m, int beam, double mass, double t0, double t1) const {
+    FootprintFilter::Footprint footprint(double t0, double t1) const {
       const float tm = static_cast<float>(0.5 * (t0 + t1)), dt = static_cast<float>(t1 - t0);
-      const Imath::V2f centre = uv_a + duv * tm, along = duv * dt, across = across_a + dacross * tm;
-      s.add(m, beam, mass * factor * filter->average(centre, along, across));
+      return {uv_a + duv * tm, duv * dt, across_a + dacross * tm};
+    }
+    void deposit(FootprintSplatter& s, int m, int beam, double mass, double t0, double t1) const {
+      const FootprintFilter::Footprint f = footprint(t0, t1);
+      if constexpr (kRecord) s.add(m, beam, mass * factor * filter->average(f.centre, f.a, f.b));
+      else s.defer(filter, f, m, beam, mass * factor);
     }
   };
 
@@ -819,6 +861,7 @@ class FootprintSplatter {
   const ReflectivityMaps* maps_;  // null: every interval takes its rays' reflectivity
   EchoRecorder* echoes_;          // null: no echo is recorded
   SpanEcho where_;                // what add() deposits comes from (kept only with echoes_)
+  PendingBins pending_;           // without echoes_: textured bins to deposit
   const int beams_, M_;
   const double rmin_, rmax_, bin_width_, bins_per_metre_;
   const double paper_density_;
