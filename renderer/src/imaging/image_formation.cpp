@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <emmintrin.h>
+
 namespace sonar {
 
 int range_bin(double range, double range_min, double range_max, int bins) {
@@ -556,17 +558,49 @@ class FootprintSplatter {
     double g_prev = r_lo <= rmin_ ? g_at(rmin_) : g_lo;
     double x_prev = 0.0;
     if constexpr (Reflect::kVaries) x_prev = reflect.at(g_prev, r_lo <= rmin_ ? rmin_ : r_lo);
-    for (int m = m_lo; m <= m_hi; ++m) {
-      const bool last = m == m_hi && r_hi <= rmax_;
-      const double r_next = last ? r_hi : rmin_ + m * bin_width_;
-      const double g_next = last ? g_hi : g_at(r_next);
-      if (g_next > g_prev) {
-        double x_next = 0.0;
-        if constexpr (Reflect::kVaries) x_next = reflect.at(g_next, r_next);
-        if constexpr (kRecord) where_.g0 = g_prev, where_.g1 = g_next;
-        reflect.deposit(*this, m, beam, K * (g_next - g_prev), x_prev, x_next);
-        x_prev = x_next;
-        g_prev = g_next;
+    // g_at of the bins' far edges, kChunk at a time, two a vector.
+    constexpr int kChunk = 16;
+    alignas(16) double g_edge[kChunk];
+    for (int m0 = m_lo; m0 <= m_hi; m0 += kChunk) {
+      const int count = std::min(kChunk, m_hi - m0 + 1);
+      sines_at_edges(m0, count, q, g_lo, g_hi, g_edge);
+      for (int k = 0; k < count; ++k) {
+        const int m = m0 + k;
+        const bool last = m == m_hi && r_hi <= rmax_;
+        const double r_next = last ? r_hi : rmin_ + m * bin_width_;
+        const double g_next = last ? g_hi : g_edge[k];
+        if (g_next > g_prev) {
+          double x_next = 0.0;
+          if constexpr (Reflect::kVaries) x_next = reflect.at(g_next, r_next);
+          if constexpr (kRecord) where_.g0 = g_prev, where_.g1 = g_next;
+          reflect.deposit(*this, m, beam, K * (g_next - g_prev), x_prev, x_next);
+          x_prev = x_next;
+          g_prev = g_next;
+        }
+      }
+    }
+  }
+
+  // out[k] = clamp(G(R), g_lo, g_hi) at the far edge R = Rmin + m dR of bin
+  // m = m0 + k, k < count: sine_at_range and std::clamp by the same
+  // operations, two bins a vector (SSE2, in every x86-64), so that the
+  // square roots and divisions of neighbouring bins run side by side where
+  // one bin after another waits for each.
+  void sines_at_edges(int m0, int count, double q, double g_lo, double g_hi, double* out) const {
+    const __m128d vq = _mm_set1_pd(q), lo = _mm_set1_pd(g_lo), hi = _mm_set1_pd(g_hi);
+    const __m128d rmin = _mm_set1_pd(rmin_), width = _mm_set1_pd(bin_width_);
+    for (int k = 0; k < count; k += 2) {
+      const __m128d m = _mm_set_pd(static_cast<double>(m0 + k + 1), static_cast<double>(m0 + k));
+      const __m128d r = _mm_add_pd(rmin, _mm_mul_pd(m, width));
+      const __m128d g = _mm_div_pd(_mm_sqrt_pd(_mm_mul_pd(_mm_sub_pd(r, vq), _mm_add_pd(r, vq))), r);
+      const __m128d sine = _mm_andnot_pd(_mm_cmple_pd(r, vq), g);  // 0 where R <= q
+      const __m128d below = _mm_cmplt_pd(sine, lo), above = _mm_cmplt_pd(hi, sine);
+      const __m128d upper = _mm_or_pd(_mm_and_pd(above, hi), _mm_andnot_pd(above, sine));
+      const __m128d clamped = _mm_or_pd(_mm_and_pd(below, lo), _mm_andnot_pd(below, upper));
+      if (k + 1 < count) {
+        _mm_storeu_pd(out + k, clamped);
+      } else {
+        _mm_store_sd(out + k, clamped);
       }
     }
   }
