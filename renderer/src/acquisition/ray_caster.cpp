@@ -577,6 +577,14 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     const TextureSampler* sampler[kQueue];
     std::size_t textured[kQueue];
     int lookups = 0;
+    // Footprint means (filtered lookups) are queued alike, a run into one
+    // texture's filter at a time (FootprintFilter's batch average: eight
+    // footprints side by side, the same values).
+    const FootprintFilter* filter[kQueue];
+    FootprintFilter::Footprint footprint[kQueue];
+    float filter_factor[kQueue], mean[kQueue];
+    std::size_t filtered_at[kQueue];
+    int means = 0;
     Impl::TriangleFrame triangle;  // of the last textured hit
     const auto flush = [&] {
       for (int j = 0, end; j < lookups; j = end) {
@@ -585,9 +593,15 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
       }
       for (int j = 0; j < lookups; ++j) out.reflectivity[textured[j]] = factor[j] * texel[j];
       lookups = 0;
+      for (int j = 0, end; j < means; j = end) {
+        for (end = j + 1; end < means && filter[end] == filter[j];) ++end;
+        filter[j]->average(footprint + j, static_cast<std::size_t>(end - j), mean + j);
+      }
+      for (int j = 0; j < means; ++j) out.reflectivity[filtered_at[j]] = filter_factor[j] * mean[j];
+      means = 0;
     };
     for (std::size_t packet = r.begin(); packet != r.end(); ++packet) {
-      if (lookups + kPacket > kQueue) flush();
+      if (lookups + kPacket > kQueue || means + kPacket > kQueue) flush();
       im.cast_packet(pattern, f, packet, query, pk);
       const RTCHit16& hit = pk.rh.hit;
       const RTCRay16& ray = pk.rh.ray;
@@ -679,7 +693,10 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
               }
               if (filtered) {
                 const float extent = pattern.elevation_upper_rad[i] - pattern.elevation_lower_rad[i];
-                out.reflectivity[i] = c * sh.filter->average(at, uv_dphi * extent, uv_dtheta * column_width);
+                filter[means] = sh.filter;
+                footprint[means] = {at, uv_dphi * extent, uv_dtheta * column_width};
+                filter_factor[means] = c;
+                filtered_at[means++] = i;
                 looked_up = true;
               }
             }
