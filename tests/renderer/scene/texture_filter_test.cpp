@@ -346,15 +346,18 @@ TEST(FootprintFilter, SmallFootprintsOnASmoothCosineKeepTheStudysBound) {
   EXPECT_LT(e, 0.004) << e;
 }
 
-TEST(FootprintFilter, BatchAverageIsTheOneByOneMeanBitForBit) {
+TEST(FootprintFilter, BatchAverageIsTheOneByOneMeanBitForBitAndWithinTheTapBound) {
   // The batch average takes small footprints on a padded level eight at a
   // time (a footprint a lane with AVX2) and the rest one by one: every
   // footprint's mean must be average()'s, to the bit, whatever its path
   // (the tap grid, the exact path, a segment or point, a coarser level of a
   // texture that does not repeat, bad input) and its place in the batch
   // (batches of 1 to 37: whole and partial runs of eight, lanes of
-  // different tap counts side by side). average() is held to closed forms
-  // by the tests above.
+  // different tap counts side by side). And on the repeating texture, where
+  // the lanes take them, the batch's means of the footprints at the
+  // sonar's scale against the brute-force mean of the interpolant: the RMS
+  // error of the texture's part within the tap grid's 3 % (as one by one,
+  // SmallFootprintsOnWhiteNoiseStayWithinTheTapErrorBound).
   const Texture noise = white_noise(64, 48, 11);
   Texture clamped = white_noise(40, 40, 5);
   clamped.wrap_s = WrapMode::ClampToEdge;
@@ -392,6 +395,8 @@ TEST(FootprintFilter, BatchAverageIsTheOneByOneMeanBitForBit) {
       if (kind == 9) c = i % 20 == 9 ? V2f(NAN, 0.5f) : V2f(3e7f, -1e8f);
       all.push_back({c, a, b});
     }
+    const double mean = mean_of(*t);
+    double err2 = 0.0, var = 0.0;
     for (std::size_t start = 0, n = 1; start + n <= all.size(); start += n, n = n % 37 + 1) {
       std::vector<float> out(n, -1.0f);
       f.average(all.data() + start, n, out.data());
@@ -400,8 +405,14 @@ TEST(FootprintFilter, BatchAverageIsTheOneByOneMeanBitForBit) {
         const float one = f.average(p.centre, p.a, p.b);
         EXPECT_EQ(std::memcmp(&out[k], &one, sizeof one), 0)
             << t->width << "x" << t->height << " footprint " << start + k << ": " << out[k] << " against " << one;
+        if (t == &noise && (start + k) % 10 < 6) {
+          const double exact = brute_force_mean(*t, p.centre, p.a, p.b, 64);
+          err2 += (out[k] - exact) * (out[k] - exact);
+          var += (exact - mean) * (exact - mean);
+        }
       }
     }
+    if (t == &noise) EXPECT_LT(std::sqrt(err2 / var), 0.03);
   }
 }
 
