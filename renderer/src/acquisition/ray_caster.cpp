@@ -368,25 +368,34 @@ struct RayCaster::Impl {
 
   // Packets are numbered chunk-major: packet p covers rows [16 c, 16 c + 16)
   // of column p % columns, with c = p / columns, so consecutive packets are
-  // neighbouring columns (and write neighbouring layer entries).
+  // neighbouring columns (and write neighbouring layer entries). A pattern
+  // of one row (an edge refinement's bisection step: a ray per jump) is
+  // packed along its row instead, columns [16 p, 16 p + 16): down the
+  // columns every packet would hold one ray, and Embree would trace sixteen
+  // lanes' worth of packet for it.
   static std::size_t packet_count(const RayPattern& pattern) {
+    const std::size_t cols = static_cast<std::size_t>(pattern.columns());
+    if (pattern.rows == 1) return (cols + kPacket - 1) / kPacket;
     const std::size_t chunks = (static_cast<std::size_t>(pattern.rows) + kPacket - 1) / kPacket;
-    return chunks * static_cast<std::size_t>(pattern.columns());
+    return chunks * cols;
   }
 
   // Fills packet p and casts it.
   void cast_packet(const RayPattern& pattern, const Frame& f, std::size_t p, embree::RayQuery& query,
                    Packet& pk) const {
     const std::size_t cols = static_cast<std::size_t>(pattern.columns());
-    const std::size_t col = p % cols, row0 = (p / cols) * kPacket;
-    const std::size_t rows = static_cast<std::size_t>(pattern.rows);
-    pk.count = static_cast<int>(std::min<std::size_t>(kPacket, rows - row0));
+    const bool along_row = pattern.rows == 1;
+    // The pattern index of lane 0 and the step from lane to lane.
+    const std::size_t first = along_row ? p * kPacket : (p / cols) * kPacket * cols + p % cols;
+    const std::size_t stride = along_row ? 1 : cols;
+    const std::size_t lanes = along_row ? cols - first : static_cast<std::size_t>(pattern.rows) - (p / cols) * kPacket;
+    pk.count = static_cast<int>(std::min<std::size_t>(kPacket, lanes));
     RTCRay16& ray = pk.rh.ray;
     // The lanes' body directions first (strided reads down the column), then
     // the set-up itself in loops over the lanes that the compiler vectorises.
     for (int k = 0; k < kPacket; ++k) {
-      // Lanes past the column's end repeat its last ray, masked off.
-      const std::size_t i = (row0 + static_cast<std::size_t>(std::min(k, pk.count - 1))) * cols + col;
+      // Lanes past the column's (row's) end repeat its last ray, masked off.
+      const std::size_t i = first + static_cast<std::size_t>(std::min(k, pk.count - 1)) * stride;
       pk.index[k] = i;
       pk.valid[k] = k < pk.count ? -1 : 0;
       const V3f& d = pattern.directions[i];

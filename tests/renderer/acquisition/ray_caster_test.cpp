@@ -340,6 +340,48 @@ TEST(RayCaster, PacketsCoverEveryRayOnceWhateverTheRowCount) {
   }
 }
 
+
+TEST(RayCaster, OneRowPatternsArePackedAlongTheRow) {
+  // An edge refinement's bisection step casts one row of rays, one per
+  // depth jump, each at its own elevation: such a pattern is packed sixteen
+  // columns at a time, with a partial packet at the row's end. Ray j of a
+  // level sensor 2 m above the seabed looks down at its own elevation (every
+  // third one up, missing), so a lane written into another ray's entry, or
+  // left out, gives the wrong range or hit.
+  Scene scene;
+  scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 1000.0));
+  RayCaster caster(scene);
+  const Pose pose = pose_at(V3d(0, 0, 2.0), 0.0);
+  for (int columns : {1, 15, 16, 17, 37, 240}) {
+    RayPattern pattern;
+    pattern.beams = columns;
+    pattern.rows = 1;
+    for (int j = 0; j < columns; ++j) {
+      const double az = (j % 7 - 3) * 2.0 * kDeg;
+      const double el = j % 3 == 2 ? 5.0 * kDeg : -(2.0 + 50.0 * j / columns) * kDeg;
+      pattern.azimuth_rad.push_back(static_cast<float>(az));
+      pattern.directions.emplace_back(static_cast<float>(std::cos(el) * std::cos(az)),
+                                      static_cast<float>(std::cos(el) * std::sin(az)), static_cast<float>(std::sin(el)));
+      pattern.elevation_rad.push_back(static_cast<float>(el));
+      pattern.weight.push_back(1.0f);
+    }
+    RayLayers layers;
+    caster.cast(pose, pattern, LayerRequest{}, layers);
+    ASSERT_EQ(layers.rows, 1);
+    ASSERT_EQ(layers.cols, columns);
+    std::size_t below = 0;
+    for (int j = 0; j < columns; ++j) {
+      const double phi = pattern.elevation_rad[static_cast<std::size_t>(j)];
+      const bool hits = phi < 0.0;
+      below += hits;
+      ASSERT_EQ(layers.hit[static_cast<std::size_t>(j)], hits ? 1 : 0) << columns << " columns, ray " << j;
+      if (hits)
+        EXPECT_NEAR(layers.range[static_cast<std::size_t>(j)], 2.0 / std::sin(-phi), 1e-5 * 2.0 / std::sin(-phi))
+            << columns << " columns, ray " << j;
+    }
+    EXPECT_EQ(caster.cast_bare(pose, pattern), below) << columns;
+  }
+}
 TEST(RayCaster, RangeLimitDropsFartherHits) {
   Scene scene;
   scene.meshes.push_back(quad(V3d(0, 0, 0), V3d(1, 0, 0), V3d(0, 1, 0), 100.0));
