@@ -249,14 +249,14 @@ class FootprintSplatter {
   // The depth jumps, in the order run() visits intervals.
   void find_jumps(const std::vector<Imath::V2d>& column_axes, std::vector<std::uint32_t>& out) const {
     const int cols = pattern_.columns();
-    Rows& rays = first_rows();
+    Rows& rays = first_rows(/*shapes_only=*/true);
     for (int row = 0; row + 1 < pattern_.rows; ++row) {
       const std::size_t base = static_cast<std::size_t>(row) * cols;
       for (int col = 0; col < cols; ++col) {
         const std::size_t a = base + col;
         const Ray& ra = rays.upper[static_cast<std::size_t>(col)];
         Ray& rb = rays.lower[static_cast<std::size_t>(col)];
-        set_ray(rb, a + cols);
+        set_shape(rb, a + cols);
         if ((ra.s.hit || rb.s.hit) && classify(ra, rb, column_axes[static_cast<std::size_t>(col)]).join == Join::Jump)
           out.push_back(static_cast<std::uint32_t>(a));
       }
@@ -300,8 +300,8 @@ class FootprintSplatter {
       o.k = static_cast<std::uint32_t>(k);
       o.upper = {kPattern, a};
       o.lower = {kPattern, b};
-      set_ray(o.ray_upper, a);
-      set_ray(o.ray_lower, b);
+      set_shape(o.ray_upper, a);
+      set_shape(o.ray_lower, b);
       o.phi_upper = pa, o.phi_lower = pb;
       o.c_upper = std::cos(pa), o.s_upper = std::sin(pa), o.c_lower = std::cos(pb), o.s_lower = std::sin(pb);
     }
@@ -348,7 +348,7 @@ class FootprintSplatter {
         casts.push_back({o.k, phi, m});
         if (last) continue;
         const Imath::V2d& axis = column_axes[out.intervals[o.k] % cols];
-        sample_of(r, L.layers, j, mid.s);
+        shape_of(r, L.layers, j, mid.s);
         mid.P = plane_of(mid.s);
         const Imath::V2d& cs = mids[j];
         if (classify(o.ray_upper, mid, axis).join == Join::Jump)
@@ -405,12 +405,29 @@ class FootprintSplatter {
   struct Rows {
     std::vector<Ray> upper, lower;
   };
-  Rows& first_rows() const {
+  Rows& first_rows(bool shapes_only = false) const {
     thread_local Rows rays;
     rays.upper.resize(static_cast<std::size_t>(pattern_.columns()));
     rays.lower.resize(rays.upper.size());
-    for (std::size_t c = 0; c < rays.upper.size(); ++c) set_ray(rays.upper[c], c);
+    for (std::size_t c = 0; c < rays.upper.size(); ++c) shapes_only ? set_shape(rays.upper[c], c) : set_ray(rays.upper[c], c);
     return rays;
+  }
+
+  // What classify() reads of a ray, and nothing else: whether it hit, its
+  // direction, elevation, range, normal and surface (find_jumps and the
+  // bisection only classify; their rays' value, density and texture
+  // coordinates are never read).
+  static void shape_of(const RayPattern& p, const RayLayers& l, std::size_t i, Sample& s) {
+    s.hit = l.hit[i] != 0;
+    s.dir = Imath::V3d(p.directions[i]);
+    s.phi = p.elevation_rad[i];
+    s.range = s.hit ? static_cast<double>(l.range[i]) : 0.0;
+    s.normal = s.hit && !l.normal.empty() ? Imath::V3d(l.normal[i]) : Imath::V3d(0.0);
+    s.surface = s.hit && !l.surface_id.empty() ? l.surface_id[i] : 0u;
+  }
+  void set_shape(Ray& r, std::size_t i) const {
+    shape_of(pattern_, layers_, i, r.s);
+    r.P = plane_of(r.s);
   }
 
   static void sample_of(const RayPattern& p, const RayLayers& l, std::size_t i, Sample& s) {
