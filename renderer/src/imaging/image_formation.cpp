@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -103,6 +104,13 @@ void deposit_points(const RayPattern& pattern, const RayLayers& layers, const So
 // Imath's length() guards against underflow at a cost the hot loop does not
 // need: these vectors are unit up to rounding.
 Imath::V3d unit(const Imath::V3d& v) { return v / std::sqrt(v.dot(v)); }
+// Imath's V2f length(), inlined: the compiler calls the library's out of
+// line for its tiny-vector branch, in the loop that extends plane runs;
+// that branch is taken here only for the vectors it is for.
+inline float length_of(const Imath::V2f& v) {
+  const float l2 = v.x * v.x + v.y * v.y;
+  return l2 < 2.0f * std::numeric_limits<float>::min() ? v.length() : std::sqrt(l2);
+}
 
 // One ray as footprint splatting sees it (from the pattern's rays or from
 // the sub-rays of an edge refinement).
@@ -688,7 +696,7 @@ class FootprintSplatter {
       return false;
     const Imath::V2f step = b.uv - a.uv;
     const Imath::V2f expected = (a.uv_dphi + b.uv_dphi) * (0.5f * static_cast<float>(b.phi - a.phi));
-    return (step - expected).length() <= 0.25f * expected.length() + 1e-7f && expected.length() > 0.0f;
+    return length_of(step - expected) <= 0.25f * length_of(expected) + 1e-7f && length_of(expected) > 0.0f;
   }
 
   // kappa = D*C*L / (d.m): the slowly varying part of the energy density.
@@ -857,10 +865,10 @@ class FootprintSplatter {
       // only shapes the footprints, to a fraction of itself (off the centre
       // column it is not affine along a plane that slopes across it).
       const auto off_line = [&](Imath::V2f x0, Imath::V2f x1, Imath::V2f x) {
-        return (x - (x0 + (x1 - x0) * f)).length();
+        return length_of(x - (x0 + (x1 - x0) * f));
       };
-      if (!(off_line(t0.uv, t1.uv, t.uv) <= kRunAffine * (t.uv - t1.uv).length() + 1e-6f * t.uv.length()) ||
-          !(off_line(t0.uv_dtheta, t1.uv_dtheta, t.uv_dtheta) <= kRunAffine * t.uv_dtheta.length()))
+      if (!(off_line(t0.uv, t1.uv, t.uv) <= kRunAffine * length_of(t.uv - t1.uv) + 1e-6f * length_of(t.uv)) ||
+          !(off_line(t0.uv_dtheta, t1.uv_dtheta, t.uv_dtheta) <= kRunAffine * length_of(t.uv_dtheta)))
         return false;
     }
     run.end = rb.s;
