@@ -417,7 +417,12 @@ class FootprintSplatter {
     thread_local Rows rays;
     rays.upper.resize(static_cast<std::size_t>(pattern_.columns()));
     rays.lower.resize(rays.upper.size());
-    for (std::size_t c = 0; c < rays.upper.size(); ++c) shapes_only ? set_shape(rays.upper[c], c) : set_ray(rays.upper[c], c);
+    for (std::size_t c = 0; c < rays.upper.size(); ++c) {
+      if (shapes_only)
+        set_shape(rays.upper[c], c);
+      else
+        set_ray(rays.upper[c], c);
+    }
     return rays;
   }
 

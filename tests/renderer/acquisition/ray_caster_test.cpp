@@ -361,7 +361,8 @@ TEST(RayCaster, OneRowPatternsArePackedAlongTheRow) {
       const double el = j % 3 == 2 ? 5.0 * kDeg : -(2.0 + 50.0 * j / columns) * kDeg;
       pattern.azimuth_rad.push_back(static_cast<float>(az));
       pattern.directions.emplace_back(static_cast<float>(std::cos(el) * std::cos(az)),
-                                      static_cast<float>(std::cos(el) * std::sin(az)), static_cast<float>(std::sin(el)));
+                                      static_cast<float>(std::cos(el) * std::sin(az)),
+                                      static_cast<float>(std::sin(el)));
       pattern.elevation_rad.push_back(static_cast<float>(el));
       pattern.weight.push_back(1.0f);
     }
