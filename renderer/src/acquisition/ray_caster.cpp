@@ -519,6 +519,16 @@ RayCaster::~RayCaster() = default;
 
 namespace {
 
+// Calls f(first, count) for each run of equal keys[0..n) (a run of queued
+// lookups into one texture), in order.
+template <class Key, class F>
+void for_each_run(const Key* keys, int n, F&& f) {
+  for (int j = 0, end; j < n; j = end) {
+    for (end = j + 1; end < n && keys[end] == keys[j];) ++end;
+    f(j, end - j);
+  }
+}
+
 // The farthest range a run can use: hits beyond it never reach the image.
 float cast_limit(const RayPattern& pattern) {
   return pattern.range_limit_m > 0.0f ? pattern.range_limit_m : std::numeric_limits<float>::infinity();
@@ -596,16 +606,12 @@ void RayCaster::cast(const Pose& pose, const RayPattern& pattern, const LayerReq
     int means = 0;
     Impl::TriangleFrame triangle;  // of the last textured hit
     const auto flush = [&] {
-      for (int j = 0, end; j < lookups; j = end) {
-        for (end = j + 1; end < lookups && sampler[end] == sampler[j];) ++end;
-        sampler[j]->red_many(texcoord + j, end - j, texel + j);
-      }
+      for_each_run(sampler, lookups, [&](int j, int count) { sampler[j]->red_many(texcoord + j, count, texel + j); });
       for (int j = 0; j < lookups; ++j) out.reflectivity[textured[j]] = factor[j] * texel[j];
       lookups = 0;
-      for (int j = 0, end; j < means; j = end) {
-        for (end = j + 1; end < means && filter[end] == filter[j];) ++end;
-        filter[j]->average(footprint + j, static_cast<std::size_t>(end - j), mean + j);
-      }
+      for_each_run(filter, means, [&](int j, int count) {
+        filter[j]->average(footprint + j, static_cast<std::size_t>(count), mean + j);
+      });
       for (int j = 0; j < means; ++j) out.reflectivity[filtered_at[j]] = filter_factor[j] * mean[j];
       means = 0;
     };

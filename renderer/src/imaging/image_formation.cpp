@@ -443,17 +443,13 @@ class FootprintSplatter {
     r.P = plane_of(r.s);
   }
 
+  // The whole sample: shape_of's fields, then what the splatting reads besides.
   static void sample_of(const RayPattern& p, const RayLayers& l, std::size_t i, Sample& s) {
     s = Sample{};
-    s.hit = l.hit[i] != 0;
-    s.dir = Imath::V3d(p.directions[i]);
-    s.phi = p.elevation_rad[i];
+    shape_of(p, l, i, s);
     if (!s.hit) return;
-    s.range = l.range[i];
     s.value = static_cast<double>(l.reflectivity[i]) * l.incidence[i];
     s.shade = l.incidence[i];
-    if (!l.normal.empty()) s.normal = Imath::V3d(l.normal[i]);
-    if (!l.surface_id.empty()) s.surface = l.surface_id[i];
     if (!l.reflectivity_map.empty() && l.reflectivity_map[i] >= 0) {
       s.map = l.reflectivity_map[i];
       s.uv = l.texcoord[i];
