@@ -11,7 +11,6 @@ unchanged; writes the two Cartesian fans side by side (left: none, right: sinc2)
 import argparse
 import base64
 import json
-import os
 import pathlib
 import struct
 import subprocess
@@ -20,7 +19,12 @@ import tempfile
 
 import numpy as np
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from pipelines import REPO
+import sonarsim
+
 ALTITUDE_M, TILT_DEG = 0.6, 10.0
 BOXES = (((3.2, 0.25, 0.0), 0.12), ((2.6, -0.55, 0.0), 0.08))  # (centre x, y, z on the seabed), half size; metres
 
@@ -85,11 +89,12 @@ def render_fan(renderer, sonar, out):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="azimuth_pattern_figure.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--renderer", default=os.environ.get("SONAR_RENDER", str(REPO / "build/renderer/sonar-render")))
+    p.add_argument("--renderer", default=sonarsim.programs.find("sonar-render"),
+                   help="sonar-render (default: $SONAR_RENDER, PATH, the newest build*/renderer/sonar-render)")
     p.add_argument("--sonar", default="didson300", help="preset id")
     p.add_argument("--out", default=str(REPO / "docs/realism/azimuth_pattern.png"))
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
-    preset = json.loads((REPO / "renderer/presets" / f"{args.sonar}.json").read_text())
+    preset = json.loads(sonarsim.presets.preset_path(args.sonar).read_text())
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         (tmp / "scene.gltf").write_text(json.dumps(scene_gltf()))

@@ -19,13 +19,10 @@ import math
 import pathlib
 import sys
 
-HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parent
-for _path in (REPO, HERE):
-    if str(_path) not in sys.path:
-        sys.path.insert(0, str(_path))
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from paper_datasets import SEABED_TEXTURES, TRAJECTORIES, range_window, noise_seed as dataset_noise_seed  # noqa: E402
+from pipelines.paper_datasets import SEABED_TEXTURES, TRAJECTORIES, range_window, noise_seed as dataset_noise_seed
 
 SEABED_SIZE = (12.0, 12.0)          # metres
 GENERATED_TEXELS = 1024             # a generated texture tile of 1024 x 1024 texels, repeated over the seabed

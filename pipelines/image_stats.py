@@ -32,8 +32,11 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
-import sonarsim  # noqa: E402
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+import pipelines  # noqa: F401  (the checkout's sonarsim)
+import sonarsim
 
 FRAME_PNG = re.compile(r"^frame_(\d+)\.png$")
 REGIONS = ("water", "seabed", "shadow")

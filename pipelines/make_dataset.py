@@ -9,38 +9,29 @@ Each dataset has its own noise seed, derived from (texture, trajectory, texture
 seed) by paper_datasets.noise_seed, unless --noise-seed N.
 """
 import argparse
-import os
 import pathlib
 import subprocess
 import sys
 import time
 
-HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parent
-sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "python"))
-sys.path.insert(0, str(HERE))
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import sonarsim  # noqa: E402
-from blender_addon.core import SonarError, renderer_cli  # noqa: E402
-from paper_datasets import NOISE_SEED_MAX, SEABED_TEXTURES, TRAJECTORIES, noise_seed, range_window  # noqa: E402
+from pipelines import REPO
+from pipelines.paper_datasets import NOISE_SEED_MAX, SEABED_TEXTURES, TRAJECTORIES, noise_seed, range_window
+import sonarsim
+from blender_addon.core import SonarError, reported
+
+HERE = REPO / "pipelines"
 # The README's demo: trajectory 2 over the Gaussian seabed, all 300 frames (well under a minute on 2 cores).
 DEMO = {"texture": "gaussian", "trajectory": "xy", "out": REPO / "out" / "demo"}
 
 
-def newest_built(subpath):
-    """The most recently built build*/<subpath> of the repository, or None."""
-    built = [b / subpath for b in REPO.glob("build*")]
-    built = [c for c in built if c.is_file() and os.access(c, os.X_OK)]
-    return str(max(built, key=lambda c: c.stat().st_mtime)) if built else None
-
-
 def find_renderer(explicit):
-    """--renderer, $SONAR_RENDER, PATH, then the newest of the project's build*/renderer/sonar-render."""
-    found = renderer_cli.find_sonar_render(explicit or "") or newest_built("renderer/sonar-render")
-    if found:
-        return found
-    raise SonarError("sonar-render not found: build it (scripts/build.sh), or pass --renderer PATH")
+    """--renderer, $SONAR_RENDER, PATH, then the newest of the project's build*/renderer/sonar-render
+    (sonarsim.programs); raises SonarError."""
+    with reported():
+        return sonarsim.programs.require("sonar-render", explicit or "")
 
 
 def parse_args(argv):
@@ -125,7 +116,8 @@ def build_dataset(args, log=print, exported=False):
     extra += ["--png-compression", args.png_compression, "--embree-isa", args.embree_isa]
     count = len(frames) if window is None else min(args.limit, len(frames))
     log(f"rendering {count} of {len(frames)} frames with {renderer}...")
-    renderer_cli.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])
+    with reported():
+        sonarsim.programs.render(renderer, export_dir, images_dir, frames=window, extra_args=["--quiet", *extra])
     return count, {"export": export_done - started, "render": time.monotonic() - export_done}
 
 

@@ -14,7 +14,6 @@ import argparse
 import base64
 import json
 import math
-import os
 import pathlib
 import struct
 import subprocess
@@ -23,10 +22,11 @@ import tempfile
 
 import numpy as np
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "pipelines"))
-import image_stats  # noqa: E402  (puts python/ on the path)
-import sonarsim  # noqa: E402
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from pipelines import REPO, image_stats
+import sonarsim
 
 REAL = REPO / "data" / "real_oculus"
 ROWS = {"seabed": (253, 453), "water": (523, 683)}   # image rows (farthest first) of the pings' lines 250-450, 20-180
@@ -111,7 +111,8 @@ def picture(real_image, our_image, path):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="realism_calibration.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--renderer", default=os.environ.get("SONAR_RENDER", str(REPO / "build/renderer/sonar-render")))
+    p.add_argument("--renderer", default=sonarsim.programs.find("sonar-render"),
+                   help="sonar-render (default: $SONAR_RENDER, PATH, the newest build*/renderer/sonar-render)")
     p.add_argument("--sonar", default="oculus_m1200d_2mhz", help="preset id or description file")
     p.add_argument("--docs", help="write README.md's comparison and real_vs_simulated.png into this folder")
     p.add_argument("--json", action="store_true", help="print the statistics as JSON")

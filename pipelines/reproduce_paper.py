@@ -23,17 +23,15 @@ import sys
 import threading
 import time
 
-HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parent
-for _path in (REPO, HERE):
-    if str(_path) not in sys.path:
-        sys.path.insert(0, str(_path))
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import fig5  # noqa: E402  (Blender-free at import: the scene's constants)
-import make_dataset  # noqa: E402
-from blender_addon.core import SonarError  # noqa: E402
-from blender_addon.core.sonar_description import load_preset  # noqa: E402
-from paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES  # noqa: E402
+from pipelines import REPO, fig5, make_dataset  # fig5: Blender-free at import (the scene's constants)
+from pipelines.paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES
+import sonarsim
+from sonarsim.atomic import write_atomically
+from blender_addon.core import SonarError
+from blender_addon.core.sonar_description import load_preset
 
 # The paper's Tables I-III: RMSE (x-trans mm, y-trans mm, z-rot deg) per seabed and trajectory (section III).
 PAPER_RMSE = {
@@ -255,25 +253,12 @@ def results_csv(summaries):
     return "\n".join(lines) + "\n"
 
 
-def write_atomically(path, data):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    if isinstance(data, str):
-        tmp.write_text(data, encoding="utf-8")
-    else:
-        tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def find_register(explicit):
     """--register, $SONAR_REGISTER, PATH, then the newest of the project's build*/registration/sonar-register."""
-    for candidate in (explicit or "", os.environ.get("SONAR_REGISTER", "")):
-        if candidate and os.access(candidate, os.X_OK) and os.path.isfile(candidate):
-            return os.path.abspath(candidate)
-    found = shutil.which("sonar-register") or make_dataset.newest_built("registration/sonar-register")
-    if not found:
-        raise PipelineError("sonar-register not found: build it (scripts/build.sh), or pass --register PATH")
-    return found
+    try:
+        return sonarsim.programs.require("sonar-register", explicit or "")
+    except sonarsim.programs.ProgramError as error:
+        raise PipelineError(str(error)) from None
 
 
 def register(executable, images, out, height, threads, figures):

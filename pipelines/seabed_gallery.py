@@ -19,16 +19,15 @@ import sys
 
 import numpy as np
 
-HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parent
-for _path in (REPO, REPO / "python", HERE):
-    if str(_path) not in sys.path:
-        sys.path.insert(0, str(_path))
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import seabed_stats  # noqa: E402
-import sonarsim  # noqa: E402
-from blender_addon.core import SonarError, textures_choice  # noqa: E402
-from paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES  # noqa: E402
+from pipelines import REPO, seabed_stats
+from pipelines.paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES
+import sonarsim
+from blender_addon.core import SonarError, textures_choice
+
+HERE = REPO / "pipelines"
 
 FONT = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"  # Debian: fonts-dejavu-core
 GAP, LABEL_HEIGHT = 8, 40

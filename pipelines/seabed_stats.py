@@ -25,17 +25,17 @@ Objects lying inside the band stay in it: measure a
 pose that sees only the seabed (seabed_gallery.py does).
 """
 import argparse
-import json
 import math
 import pathlib
 import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
-import sonarsim  # noqa: E402
-from image_stats import frame_files, parse_range, read_exr_rays, read_png, run_command, seabed_hits  # noqa: E402,F401
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from pipelines.image_stats import frame_files, parse_range, read_exr_rays, read_png, run_command, seabed_hits  # noqa: F401
+import sonarsim
 
 DEFAULT_MARGIN = 4
 

@@ -19,17 +19,17 @@ import shutil
 import subprocess
 import sys
 
-HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parent
-sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "python"))
-sys.path.insert(0, str(HERE))
+if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import sonarsim  # noqa: E402
-from blender_addon.core import SonarError  # noqa: E402
-import make_dataset  # noqa: E402
-from paper_datasets import SEABED_TEXTURES, TRAJECTORIES  # noqa: E402
-from reproduce_paper import RANGE_WINDOW_M, dataset_name, write_atomically  # noqa: E402
+from pipelines import REPO, make_dataset
+from pipelines.paper_datasets import SEABED_TEXTURES, TRAJECTORIES
+from pipelines.reproduce_paper import RANGE_WINDOW_M, dataset_name
+import sonarsim
+from sonarsim.atomic import write_atomically
+from blender_addon.core import SonarError
+
+HERE = REPO / "pipelines"
 
 PLAN = "plan.json"
 # Options that the pipeline sets per task, or that would break a resumable, mergeable shard.

@@ -12,8 +12,8 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "pipelines"))
-from seabed_stats import read_exr_rays, read_png  # noqa: E402
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+from pipelines.seabed_stats import read_exr_rays, read_png  # noqa: E402
 
 
 def compare(a, b, range_rtol, pixel_fraction, max_grey):

@@ -6,6 +6,7 @@ add-on's zip carries a copy of it as sonar_sim/sonarsim (build_zip.py); run
 from the checkout, the add-on takes the checkout's python/sonarsim.
 """
 import contextlib
+import importlib
 import pathlib
 import sys
 
@@ -16,6 +17,9 @@ except ImportError:
     if (_CHECKOUT / "sonarsim").is_dir() and str(_CHECKOUT) not in sys.path:
         sys.path.insert(0, str(_CHECKOUT))
     import sonarsim
+# What the add-on shares with the pipelines: the presets, finding and running the renderer, atomic writes.
+importlib.import_module(".presets", sonarsim.__name__)
+importlib.import_module(".programs", sonarsim.__name__)
 
 
 class SonarError(Exception):
@@ -27,5 +31,5 @@ def reported():
     """sonarsim's errors (a file or field the artist can fix) as SonarError."""
     try:
         yield
-    except sonarsim.DatasetError as error:
+    except (sonarsim.DatasetError, sonarsim.programs.ProgramError) as error:
         raise SonarError(str(error)) from None

@@ -1,10 +1,8 @@
-"""Finding and running the renderer's command line, sonar-render."""
+"""Finding and running the renderer's command line, sonar-render (sonarsim.programs: one rule for the
+add-on and the pipelines), with the add-on's own first choice: the renderer its installed zip records."""
 import json
-import os
-import shutil
-import subprocess
 
-from . import SonarError, resources
+from . import SonarError, reported, resources, sonarsim
 
 
 def installed_sonar_render():
@@ -19,27 +17,11 @@ def installed_sonar_render():
 
 def find_sonar_render(preferred="", installed=None):
     """The first executable of: the installed renderer (installed_sonar_render() unless given), the
-    preferred path, $SONAR_RENDER, sonar-render on PATH; or None."""
-    if installed is None:
-        installed = installed_sonar_render()
-    for candidate in (installed, preferred, os.environ.get("SONAR_RENDER", "")):
-        if candidate:
-            path = os.path.abspath(os.path.expanduser(candidate))
-            if os.path.isfile(path) and os.access(path, os.X_OK):
-                return path
-    return shutil.which("sonar-render")
+    preferred path, $SONAR_RENDER, sonar-render on PATH, the checkout's newest build; or None."""
+    return sonarsim.programs.find("sonar-render", preferred, installed_sonar_render() if installed is None else installed)
 
 
 def render(executable, input_dir, out_dir, frames=None, extra_args=(), timeout=None):
     """Runs `sonar-render --input DIR --out OUT [--frames A:B]`; returns its stdout, raises SonarError."""
-    command = [executable, "--input", str(input_dir), "--out", str(out_dir), *extra_args]
-    if frames is not None:
-        command += ["--frames", f"{frames[0]}:{frames[1]}"]
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    except (OSError, subprocess.TimeoutExpired) as error:
-        raise SonarError(f"sonar-render could not run: {error}") from None
-    if done.returncode != 0:
-        lines = [line for line in done.stderr.splitlines() if line.strip()]
-        raise SonarError(f"sonar-render failed: {lines[-1] if lines else f'exit code {done.returncode}'}")
-    return done.stdout
+    with reported():
+        return sonarsim.programs.render(executable, input_dir, out_dir, frames, extra_args, timeout)

@@ -13,8 +13,8 @@ REPO_DIR = PACKAGE_DIR.parent
 
 
 def preset_dir():
-    bundled = PACKAGE_DIR / "presets"
-    return bundled if bundled.is_dir() else REPO_DIR / "renderer" / "presets"
+    from . import sonarsim
+    return sonarsim.presets.preset_dir()
 
 
 def textures_module():

@@ -7,10 +7,8 @@ declared once. The add-on's table differs in two places: a new sonar is
 named "Sonar", and the seed stops at Blender's integer limit.
 """
 import dataclasses
-import json
 
 from . import reported, sonarsim
-from .resources import preset_dir
 
 _description = sonarsim.description
 INT32_MAX = 2**31 - 1  # Blender's IntProperty limit
@@ -53,20 +51,10 @@ def load_file(path):
 
 
 def list_presets():
-    """[(id, display name)] of renderer/presets/*.json, sorted by id; unreadable files are skipped."""
-    presets = []
-    for path in sorted(preset_dir().glob("*.json")):
-        try:
-            name = json.loads(path.read_text(encoding="utf-8")).get("name", path.stem)
-        except (OSError, ValueError, AttributeError):
-            continue
-        presets.append((path.stem, str(name)))
-    return presets
+    """[(id, display name)] of renderer/presets/*.json (sonarsim.presets), sorted by id."""
+    return sonarsim.presets.list_presets()
 
 
 def load_preset(preset_id):
-    path = preset_dir() / f"{preset_id}.json"
-    if not path.is_file():
-        ids = ", ".join(i for i, _ in list_presets()) or "none found"
-        raise SonarError(f"unknown sonar preset {preset_id!r} (presets in {preset_dir()}: {ids})")
-    return load_file(path)
+    with reported():
+        return sonarsim.presets.load_preset(preset_id, FIELDS)

@@ -8,14 +8,15 @@ renderer reads the file. write_pose_csv writes one (the Blender add-on's
 export), every float as the shortest decimal that reads back to it.
 """
 import csv
+import io
 from dataclasses import dataclass
 import math
-import os
 import pathlib
 import sys
 
 import numpy as np
 
+from .atomic import write_atomically
 from .errors import DatasetError
 
 COLUMNS = ("frame", "time_s", "x", "y", "z", "qw", "qx", "qy", "qz")
@@ -106,13 +107,8 @@ def write_pose_csv(path, poses):
         if not all(math.isfinite(v) for v in values):
             raise DatasetError(path, f"frame {p.frame}", f"the sonar pose is not finite ({values[1:]})")
         rows.append((int(p.frame), *map(repr, map(float, values))))
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    try:
-        with open(tmp, "x", newline="", encoding="utf-8") as f:  # the umask's mode, as any file
-            out = csv.writer(f, lineterminator="\n")
-            out.writerow(COLUMNS)
-            out.writerows(rows)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    text = io.StringIO(newline="")
+    out = csv.writer(text, lineterminator="\n")
+    out.writerow(COLUMNS)
+    out.writerows(rows)
+    write_atomically(path, text.getvalue(), parents=False)

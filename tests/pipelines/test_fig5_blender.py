@@ -1,18 +1,12 @@
 """The Fig. 5 recipe builds the paper's scenario (run inside Blender)."""
 import math
-import pathlib
-import sys
 import unittest
 
 import bpy
 import numpy as np
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "pipelines"))
-sys.path.insert(0, str(REPO))
-
-import blender_addon.api as api  # noqa: E402
-import fig5  # noqa: E402
+import blender_addon.api as api  # run_in_blender.py puts the repository on the path
+from pipelines import fig5, paper_datasets
 
 
 def setUpModule():
@@ -72,7 +66,6 @@ class Fig5SceneTest(unittest.TestCase):
                 self.assertAlmostEqual(math.degrees(yaw1 - yaw0), turn, places=3)
 
     def test_seabed_at_the_sonar_scale_and_the_dataset_noise_seed(self):
-        import paper_datasets
         r = 1.0 / math.sin(math.radians(fig5.SONAR_PITCH_DEG))   # the boresight meets the seabed 2.92 m ahead
         beam = r * math.radians(29.0) / 96
         for texture, texel in (("perlin_low", 5.0 / 512), ("photo_rock", 2 * beam)):

@@ -10,10 +10,10 @@ import unittest
 import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "pipelines"))
+sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-import image_stats  # noqa: E402
+from pipelines import image_stats  # noqa: E402
 from test_seabed_stats import ar1, write_frames  # noqa: E402
 
 SCRIPT = REPO / "pipelines" / "image_stats.py"

@@ -9,9 +9,8 @@ import unittest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "pipelines"))
-sys.path.insert(0, str(REPO / "python"))
 
+from pipelines.paper_datasets import noise_seed  # noqa: E402
 from sonarsim import read_pose_csv  # noqa: E402
 
 SCRIPT = REPO / "pipelines" / "make_dataset.py"
@@ -64,7 +63,6 @@ class MakeDatasetTest(unittest.TestCase):
     def test_each_dataset_its_own_noise_seed(self):
         import numpy as np
         from PIL import Image
-        from paper_datasets import noise_seed
 
         def frame(out):
             return np.asarray(Image.open(out / "images" / "frame_000001.png"))

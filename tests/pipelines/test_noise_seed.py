@@ -6,11 +6,9 @@ import sys
 import unittest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "pipelines"))
 sys.path.insert(0, str(REPO))
 
-import make_dataset  # noqa: E402
-import paper_datasets  # noqa: E402
+from pipelines import make_dataset, paper_datasets  # noqa: E402
 
 
 class NoiseSeedTest(unittest.TestCase):

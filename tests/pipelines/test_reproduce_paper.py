@@ -9,10 +9,9 @@ import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "pipelines"))
 
-import reproduce_paper as rp  # noqa: E402
-from paper_datasets import SEABED_TEXTURES, TRAJECTORIES, range_window  # noqa: E402
+from pipelines import reproduce_paper as rp  # noqa: E402
+from pipelines.paper_datasets import SEABED_TEXTURES, TRAJECTORIES, range_window  # noqa: E402
 
 HEADER = ("frame_i,frame_j,x_est_m,y_est_m,yaw_est_deg,x_true_m,y_true_m,yaw_true_deg,x_err_mm,y_err_mm,"
           "yaw_err_deg,rotation_confidence,translation_confidence,translation_psr\n")

@@ -10,11 +10,9 @@ import unittest
 import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "pipelines"))
 sys.path.insert(0, str(REPO))
 
-import seabed_gallery  # noqa: E402
-import seabed_stats  # noqa: E402
+from pipelines import seabed_gallery, seabed_stats  # noqa: E402
 
 SCRIPT = REPO / "pipelines" / "seabed_stats.py"
 QUANTISATION = 1.0 / 12.0   # variance that rounding to 8 bits adds (white, for a std well above one level)

@@ -9,10 +9,10 @@ import tempfile
 import unittest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "pipelines"))
+sys.path.insert(0, str(REPO))
 
-import slurm_render  # noqa: E402
-from slurm_render import SonarError, array_ids, shards  # noqa: E402
+from pipelines import slurm_render  # noqa: E402
+from pipelines.slurm_render import SonarError, array_ids, shards  # noqa: E402
 
 SCRIPT = REPO / "pipelines" / "slurm_render.py"
 HEADER = "frame,time_s,x,y,z,qw,qx,qy,qz\n"
