@@ -1,0 +1,8 @@
+"""(being written)"""
+
+
+def _not_yet(values, seed):
+    raise NotImplementedError("this kind's generator is not written yet")
+
+
+cannon = anchor = _not_yet
