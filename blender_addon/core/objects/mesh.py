@@ -135,6 +135,24 @@ class Builder:
                     self.face((c, row[j], row[k]) if sign > 0 else (c, row[k], row[j]))
         self.end()
 
+    def loft(self, rows, name="loft"):
+        """A closed band section carried through rows of 3-D points, with flat strip caps at both ends.
+
+        Each row is a closed loop of 2 (m + 1) points: an outer curve of m + 1 points, then the inner one
+        back (point j pairs with point 2m + 1 - j); the loop turns counter-clockwise seen from behind
+        the first row (looking along the rows' advance), so the shell's faces point out.
+        """
+        self.begin(name)
+        idx = [[self.vertex(p) for p in row] for row in rows]
+        self.grid(idx)
+        n = len(idx[0])
+        m = n // 2 - 1
+        for row, sign in ((idx[0], -1), (idx[-1], 1)):
+            for j in range(m):
+                quad = (row[j], row[j + 1], row[n - 2 - j], row[n - 1 - j])
+                self.face(quad if sign > 0 else tuple(reversed(quad)))
+        self.end()
+
     def convex(self, points, faces, name):
         """A convex shell from its points and faces (any order): each face turned to face away from the centroid."""
         self.begin(name)
