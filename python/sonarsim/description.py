@@ -12,7 +12,7 @@ import json
 import math
 import pathlib
 
-from .errors import DatasetError
+from .errors import DatasetError, read_json
 
 SCHEMA = json.loads((pathlib.Path(__file__).with_name("sonar_description.schema.json")).read_text(encoding="utf-8"))
 # The renderer's per-frame limits: beams * azimuth_samples * rays_per_beam rays, beams * range_bins pixels.
@@ -192,14 +192,7 @@ def check(description, source, fields=FIELDS):
 
 def load(path, fields=FIELDS):
     """parse() of a JSON file (DatasetError naming the file, and the line or field)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as error:
-        raise DatasetError(path, "", error.strerror) from None
-    except json.JSONDecodeError as error:
-        raise DatasetError(path, f"line {error.lineno}", f"not JSON: {error.msg}") from None
-    return parse(data, str(path), fields)
+    return parse(read_json(path), str(path), fields)
 
 
 def dumps(description):

@@ -1,4 +1,5 @@
-"""The one exception the package raises for bad input."""
+"""The one exception the package raises for bad input, and the JSON reader that raises it."""
+import json
 
 
 class DatasetError(ValueError):
@@ -9,3 +10,16 @@ class DatasetError(ValueError):
         self.field = field
         text = f"{path}: {field}: {message}" if field else f"{path}: {message}"
         super().__init__(text)
+
+
+def read_json(path):
+    """The parsed JSON of a file; a DatasetError naming the file (and the line) if it cannot be read or parsed."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except OSError as error:
+        raise DatasetError(path, "", error.strerror) from None
+    except json.JSONDecodeError as error:
+        raise DatasetError(path, f"line {error.lineno}", f"not JSON: {error.msg}") from None
+    except UnicodeDecodeError:
+        raise DatasetError(path, "", "not UTF-8 text") from None
