@@ -7,6 +7,7 @@
 from . import register, unregister  # noqa: F401
 from .blender.export import audible_objects, export_dataset  # noqa: F401
 from .blender.materials import acoustic_material, assign  # noqa: F401
+from .blender.objects import add_object, class_of, set_class  # noqa: F401
 from .blender.preview import preview_frame, renderer_path  # noqa: F401
 from .blender.seabed import add_box, add_seabed, generated_texture, seabed_scale  # noqa: F401
 from .blender.sonar import add_sonar, description, find_sonar, set_description, update_fan  # noqa: F401

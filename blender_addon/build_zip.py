@@ -5,7 +5,9 @@
 The zip holds the package as sonar_sim/, with copies of what it reads from
 the rest of the repository: the sonarsim package (python/sonarsim, as
 sonar_sim/sonarsim: the pose CSV and sonar description readers and writers),
-the sonar presets (renderer/presets/*.json) and the seabed texture package
+the sonar presets (renderer/presets/*.json), the class catalogue
+(renderer/classes/sonar_classes.json, as sonar_sim/classes.json: the object
+library's and the Sonar class menu's names) and the seabed texture package
 with its photographs (textures/). With
 --renderer PATH (an installed sonar-render, as `cmake --install` places it),
 the zip records that path in sonar_sim/installed.json, and the add-on runs
@@ -39,6 +41,7 @@ def contents():
         yield f"{PACKAGE}/sonarsim/{path.relative_to(REPO / 'python' / 'sonarsim').as_posix()}", path
     for path in sorted((REPO / "renderer" / "presets").glob("*.json")):
         yield f"{PACKAGE}/presets/{path.name}", path
+    yield f"{PACKAGE}/classes.json", REPO / "renderer" / "classes" / "sonar_classes.json"
     for path in _files(REPO / "textures"):
         yield f"{PACKAGE}/textures/{path.relative_to(REPO / 'textures').as_posix()}", path
 

@@ -1,9 +1,9 @@
 """The Blender-dependent half of the add-on: properties, operators, panels, menus."""
 import bpy
 
-from . import operators, panels, preferences, properties
+from . import objects, operators, panels, preferences, properties
 
-classes = (*properties.classes, *preferences.classes, *operators.classes, *panels.classes)
+classes = (*properties.classes, *preferences.classes, *operators.classes, *panels.classes, *objects.classes)
 
 
 def register():
@@ -11,9 +11,11 @@ def register():
         bpy.utils.register_class(cls)
     properties.register()
     panels.register()
+    objects.register()
 
 
 def unregister():
+    objects.unregister()
     panels.unregister()
     properties.unregister()
     for cls in reversed(classes):

@@ -13,3 +13,14 @@ def use_nodes(material):
     """Gives the material its node tree. Blender 5 deprecates Material.use_nodes: materials always have one."""
     if bpy.app.version < (5, 0, 0):
         material.use_nodes = True
+
+
+def smooth_by_angle(mesh, angle):
+    """Smooth shading, with the edges whose faces meet at more than `angle` (radians) kept sharp. Blender 4.1
+    replaced the mesh's auto smooth (use_auto_smooth, auto_smooth_angle) by sharp edges set from the angle."""
+    mesh.polygons.foreach_set("use_smooth", [True] * len(mesh.polygons))
+    if hasattr(mesh, "set_sharp_from_angle"):
+        mesh.set_sharp_from_angle(angle=angle)
+    else:
+        mesh.use_auto_smooth = True
+        mesh.auto_smooth_angle = angle

@@ -3,15 +3,28 @@
     scene.gltf (+ scene.bin, textures as PNG)   what the sonar can hear, through Blender's glTF exporter (+Y up)
     poses.csv                                   the sonar's evaluated world pose at every frame
     sonar.json                                  the sonar description
+
+An object's class (its custom property sonar_class, see objects.py) goes to its glTF node's extras as
+{"sonar_class": "barrel"}; nothing else does. The exporter's own export_extras is not used: it writes
+every custom property, the add-on's property groups among them (material, scene), and Blender 3.4's
+exporter fails outright on one that holds an image. The classes are written into the exporter's JSON
+afterwards instead, in the exporter's own layout; a scene without classes keeps the exporter's bytes.
 """
 import contextlib
+import json
+import os
 import pathlib
+import re
 
 import bpy
 
 from ..core import SonarError, export_folder, sonar_description
 from . import sonar as sonar_mod
 from . import trajectory
+
+CLASS_KEY = "sonar_class"          # the object custom property, and its key in the glTF node's extras
+BACKGROUND = "background"          # the implicit class 0: written as no class at all
+CLASS_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
 def _rides_on_a_sonar(obj):
@@ -60,6 +73,59 @@ def write_gltf(context, path, objects):
             raise SonarError(f"the glTF export failed: {error}") from None
     if "FINISHED" not in result or not pathlib.Path(path).is_file():
         raise SonarError("the glTF export did not finish")
+    classes = object_classes(objects)
+    if classes:
+        write_node_classes(path, classes)
+
+
+def object_classes(objects):
+    """{object name: class name} of the objects with a class (the custom property sonar_class).
+
+    An empty string or "background" is no class. The name must be a class name (^[a-z][a-z0-9_]*$); whether
+    it is in the catalogue is the renderer's to say (sonar-render --classes may give another catalogue)."""
+    classes = {}
+    for obj in objects:
+        value = obj.get(CLASS_KEY)
+        if value is None or value in ("", BACKGROUND):
+            continue
+        if not isinstance(value, str):
+            raise SonarError(f"object {obj.name!r}: custom property {CLASS_KEY} must be a class name (text), "
+                             f"got {type(value).__name__} {value!r}")
+        if not CLASS_NAME.match(value):
+            raise SonarError(f"object {obj.name!r}: custom property {CLASS_KEY}: {value!r} is not a class name "
+                             "(lower-case letters, digits and _, starting with a letter)")
+        classes[obj.name] = value
+    return classes
+
+
+def _json_layout(text, gltf):
+    """The (indent, separators) with which json.dumps gives back the exporter's text exactly (None: none does)."""
+    for indent, separators in ((4, (",", " : ")), (None, (",", ":")), (2, (",", ": ")), (4, (",", ": "))):
+        if json.dumps(gltf, indent=indent, separators=separators) + "\n" == text:
+            return indent, separators
+    return None
+
+
+def write_node_classes(path, classes):
+    """Adds extras.sonar_class to the glTF nodes of the classed objects (a node is named after its object)."""
+    path = pathlib.Path(path)
+    text = path.read_text(encoding="utf-8")
+    gltf = json.loads(text)
+    layout = _json_layout(text, gltf) or (4, (",", " : "))
+    found = {}
+    for node in gltf.get("nodes", []):
+        name = node.get("name")
+        if name in classes:
+            if name in found:
+                raise SonarError(f"object {name!r}: two glTF nodes carry its name; cannot place its class")
+            node.setdefault("extras", {})[CLASS_KEY] = classes[name]
+            found[name] = True
+    missing = sorted(set(classes) - set(found))
+    if missing:
+        raise SonarError(f"object {missing[0]!r}: the glTF exporter wrote no node of that name for its class")
+    tmp = path.with_name(f".{path.name}.classes")
+    tmp.write_text(json.dumps(gltf, indent=layout[0], separators=layout[1]) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
 
 
 def export_dataset(context, folder, sonar=None, overwrite=False, frames=None):

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..core import SonarError, textures_choice
 from ..core.resources import textures_module
-from . import materials
+from . import materials, objects
 from . import sonar as sonar_mod
 
 TEXEL_KEY = "sonar_metres_per_texel"  # custom property of a seabed object: the metres per texel it got
@@ -132,8 +132,11 @@ def add_seabed(collection, size=(10.0, 10.0), texture="gaussian", resolution=102
     return obj
 
 
-def add_box(collection, name, size, location, rotation=(0.0, 0.0, 0.0), reflectivity=0.9):
-    """A box of size (x, y, z) metres whose base centre is at `location`, with a constant reflectivity."""
+def add_box(collection, name, size, location, rotation=(0.0, 0.0, 0.0), reflectivity=0.9, sonar_class=None):
+    """A box of size (x, y, z) metres whose base centre is at `location`, with a constant reflectivity.
+
+    sonar_class: its class for labelled datasets (e.g. "box", see objects.set_class); None: background."""
+    sonar_class = objects.checked_class(sonar_class)
     mesh = bpy.data.meshes.new(name)
     bm = bmesh.new()
     bmesh.ops.create_cube(bm, size=1.0)
@@ -142,6 +145,7 @@ def add_box(collection, name, size, location, rotation=(0.0, 0.0, 0.0), reflecti
     bm.to_mesh(mesh)
     bm.free()
     obj = bpy.data.objects.new(name, mesh)
+    objects.set_class(obj, sonar_class)
     obj.location = location
     obj.rotation_euler = rotation
     collection.objects.link(obj)

@@ -12,6 +12,10 @@ if(SONAR_BLENDER)
   add_test(NAME addon_blender COMMAND ${_blender_run} test_addon_blender
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(addon_blender PROPERTIES LABELS "blender;addon" TIMEOUT 300)
+  # The object library in Blender: Add > Sonar Object, api.add_object, classes in the glTF node's extras.
+  add_test(NAME addon_objects_blender COMMAND ${_blender_run} test_objects_blender
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(addon_objects_blender PROPERTIES LABELS "blender;addon;objects" TIMEOUT 300)
   if(TARGET sonar-render)
     # Blender -> glTF -> sonar-render, checked against closed forms.
     add_test(NAME addon_end_to_end COMMAND ${_blender_run} test_end_to_end

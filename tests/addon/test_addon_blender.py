@@ -488,7 +488,8 @@ class InstallableZipTest(unittest.TestCase):
             for required in ("sonar_sim/__init__.py", "sonar_sim/blender_manifest.toml",
                              "sonar_sim/presets/didson300.json", "sonar_sim/textures/generators.py",
                              "sonar_sim/textures/photos/mud.png", "sonar_sim/textures/photos/README.md",
-                             "sonar_sim/sonarsim/__init__.py", "sonar_sim/sonarsim/sonar_description.schema.json"):
+                             "sonar_sim/sonarsim/__init__.py", "sonar_sim/sonarsim/sonar_description.schema.json",
+                             "sonar_sim/classes.json"):
                 self.assertIn(required, names)
             self.assertFalse(any("__pycache__" in n for n in names))
             sys.path.insert(0, str(tmp / "addons"))
@@ -507,6 +508,13 @@ class InstallableZipTest(unittest.TestCase):
                     bpy.context.scene.sonar_seabed.resolution = 16
                     bpy.context.scene.sonar_seabed.texture = "gaussian"
                     self.assertEqual(bpy.ops.sonar.add_seabed(), {"FINISHED"})
+                    # The object library takes its class names from the zip's copy of the class catalogue.
+                    from sonar_sim.core.objects import catalogue
+                    self.assertEqual(catalogue.catalogue_path(), tmp / "addons" / "sonar_sim" / "classes.json")
+                    self.assertEqual(catalogue.catalogue_path().read_bytes(),
+                                     (support.REPO / "renderer" / "classes" / "sonar_classes.json").read_bytes())
+                    self.assertEqual(bpy.ops.sonar.add_object(kind="barrel"), {"FINISHED"})
+                    self.assertEqual(bpy.context.active_object["sonar_class"], "barrel")
                 finally:
                     sonar_sim.unregister()
             finally:
