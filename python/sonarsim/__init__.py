@@ -5,6 +5,8 @@
     sample = ds[0]                                   # frame, time_s, pose, polar, fan, layers, truth
     r, theta = ds.geometry.pixel_to_polar(100, 48)   # range (m) and azimuth (rad) of a pixel
     world = ds.geometry.pixel_to_world(100, 48, 0.05, sample.pose)   # at elevation 0.05 rad
+    ds = sonarsim.Dataset("out/labelled", labels=True)              # a run with --labels
+    ds.boxes(ds.frames[0]), ds.instances(ds.frames[0])               # boxes and instance mask (labels.py)
 
 The package is the one Python reader (and writer) of the pose CSV
 (poses.py) and of the sonar description (description.py: its fields from
@@ -16,7 +18,7 @@ OpenImageIO's Python module; the PyTorch adapter (Dataset.torch()) needs
 PyTorch; both are imported only when used. Conventions are the renderer's
 (README, Conventions).
 """
-from . import description
+from . import description, labels
 from .dataset import Dataset, Frame
 from .errors import DatasetError
 from .fan import FanGeometry
@@ -26,4 +28,4 @@ from .sonar import SonarGeometry, direction, read_sonar_json
 
 __version__ = "0.1.0"
 __all__ = ["Dataset", "DatasetError", "FanGeometry", "Frame", "Pose", "SonarGeometry", "description", "direction",
-           "quaternion_matrix", "read_exr", "read_png", "read_pose_csv", "read_sonar_json", "write_pose_csv"]
+           "labels", "quaternion_matrix", "read_exr", "read_png", "read_pose_csv", "read_sonar_json", "write_pose_csv"]

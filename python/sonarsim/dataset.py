@@ -7,23 +7,30 @@
     poses_gt.csv        every pose of the trajectory
     sonar.json          the resolved sonar description
     manifest.json       the run; manifest_frames_A-B.json for each run of a split one
+    labels_NNNNNN.json  with --labels: the frame's instances, classes and boxes, and its masks
+                        instances_, classes_, shadows_NNNNNN.png (fan_* with --fan) (labels.py)
+    coco_polar.json     with --labels: the COCO detection file of the polar images (coco_fan.json: the fans')
 
 The frames are those the folder's manifests list (several runs may have
-written one folder). A Dataset is a sequence: dataset[i] is the i-th frame
-(by frame number) with its pose, its polar image and, if asked for, its fan,
-its layers and its per-pixel ground truth.
+written one folder), and a frame's files those its manifest entry lists: a
+file is found by the name the renderer gave it (product_NNNNNN.ext, the
+polar image's product being "frame"), never by a name made again here. A
+Dataset is a sequence: dataset[i] is the i-th frame (by frame number) with its
+pose, its polar image and, if asked for, its fan, its layers, its per-pixel
+ground truth and its labels.
 """
 from dataclasses import dataclass
-import json
 import pathlib
 import re
 
-from .errors import DatasetError
+from . import labels as _labels
+from .errors import DatasetError, read_json
 from .images import read_exr, read_png
 from .poses import read_pose_csv
 from .sonar import SonarGeometry, read_sonar_json
 
 _MANIFEST = re.compile(r"manifest(_frames_-?\d*--?\d*)?\.json")
+_FRAME_FILE = re.compile(r"(?P<product>[a-z][a-z_]*)_(?P<frame>-?\d+)\.[a-z]+")
 
 
 @dataclass
@@ -35,33 +42,25 @@ class Frame:
     fan: object = None    # (H, W) uint8, when asked for
     layers: object = None  # {part: {channel: array}}, when asked for
     truth: object = None   # {channel: (M, Nb) or (M, Nb, 3) array} of the per-pixel ground truth, when asked for
-
-
-def _read_json(path):
-    try:
-        with open(path, encoding="utf-8") as f:
-            return json.load(f)
-    except OSError as error:
-        raise DatasetError(path, "", error.strerror) from None
-    except json.JSONDecodeError as error:
-        raise DatasetError(path, f"line {error.lineno}", f"not JSON: {error.msg}") from None
+    labels: object = None  # {"instances", "classes", "shadows": uint16 masks, "boxes": list}, fan_* too with the fan
 
 
 class Dataset:
-    """The frames of a sonar-render output folder. `fan` and `layers` say what dataset[i] loads besides
-    the polar image and the pose."""
+    """The frames of a sonar-render output folder. `fan`, `layers`, `ground_truth` and `labels` say what dataset[i]
+    loads besides the polar image and the pose."""
 
-    def __init__(self, folder, fan=False, layers=False, ground_truth=False):
+    def __init__(self, folder, fan=False, layers=False, ground_truth=False, labels=False):
         self.folder = pathlib.Path(folder)
         if not self.folder.is_dir():
             raise DatasetError(self.folder, "", "not a folder")
-        self.load_fan, self.load_layers, self.load_truth = fan, layers, ground_truth
+        self.load_fan, self.load_layers, self.load_truth, self.load_labels = fan, layers, ground_truth, labels
         self.sonar = read_sonar_json(self.folder / "sonar.json")
         self.geometry = SonarGeometry(self.sonar)
-        self.manifests = {p.name: _read_json(p) for p in sorted(self.folder.iterdir()) if _MANIFEST.fullmatch(p.name)}
+        self.manifests = {p.name: read_json(p) for p in sorted(self.folder.iterdir()) if _MANIFEST.fullmatch(p.name)}
         if not self.manifests:
             raise DatasetError(self.folder, "", "no manifest.json (not a sonar-render output folder)")
-        self._entries = {}
+        self._entries, self._files, self._listed_in = {}, {}, {}
+        self._fan_shape = self._categories = None
         for name, manifest in self.manifests.items():
             frames = manifest.get("frames") if isinstance(manifest, dict) else None
             if not isinstance(frames, list):
@@ -70,7 +69,14 @@ class Dataset:
                 if not isinstance(entry, dict) or isinstance(entry.get("frame"), bool) \
                         or not isinstance(entry.get("frame"), int) or not isinstance(entry.get("files"), list):
                     raise DatasetError(self.folder / name, f"field frames[{k}]", "needs an integer frame and files")
-                self._entries[entry["frame"]] = entry
+                f = entry["frame"]
+                self._entries[f] = entry
+                self._listed_in[f] = (self.folder / name, f"field frames[{k}].files")
+                self._files[f] = {}
+                for file in entry["files"]:
+                    match = _FRAME_FILE.fullmatch(file) if isinstance(file, str) else None
+                    if match and int(match["frame"]) == f:
+                        self._files[f][match["product"]] = file
         self.frames = sorted(self._entries)
         poses_path = self.folder / "poses_gt.csv"
         self.poses = {p.frame: p for p in read_pose_csv(poses_path)}
@@ -83,23 +89,39 @@ class Dataset:
             raise DatasetError(self.folder, "", "no EXR layers (render with --exr)")
         if ground_truth and not (self.has("layers") and self.truth_channels()):
             raise DatasetError(self.folder, "", "no per-pixel ground truth (render with --ground-truth)")
+        if labels and not all(self.has(kind) for kind in ("labels",) + _labels.MASKS):
+            raise DatasetError(self.folder, "", "no labels (render with --labels)")
+        if labels and fan and not all(self.has(f"fan_{kind}") for kind in _labels.MASKS):
+            raise DatasetError(self.folder, "", "no fan labels (render with --labels --fan)")
 
     @property
     def manifest(self):
         """The run's manifest (manifest.json, else the first manifest_frames_*.json)."""
         return self.manifests.get("manifest.json", next(iter(self.manifests.values())))
 
-    def has(self, kind):
-        """Whether every frame has a file of this kind: 'polar', 'fan' or 'layers'."""
-        return all(any(f.startswith(self._prefix(kind)) for f in self._entries[n]["files"]) for n in self.frames)
-
     @staticmethod
-    def _prefix(kind):
-        return {"polar": "frame_", "fan": "fan_", "layers": "layers_"}[kind]
+    def _product(kind):
+        """The product name a kind's files carry: 'frame' for the polar image, else the kind itself."""
+        return "frame" if kind == "polar" else kind
+
+    def has(self, kind):
+        """Whether every frame has a file of this kind: 'polar', 'fan', 'layers', 'labels', 'instances', 'classes',
+        'shadows', 'fan_instances', ... (the name before _NNNNNN in the file names the manifests list)."""
+        return all(self._product(kind) in self._files[f] for f in self.frames)
+
+    def files(self, frame):
+        """The names of a frame's files, as its manifest entry lists them."""
+        return list(self._entries[frame]["files"])
 
     def path(self, frame, kind):
-        suffix = ".exr" if kind == "layers" else ".png"
-        return self.folder / f"{self._prefix(kind)}{frame:06d}{suffix}"
+        """The frame's file of this kind (see has()), as its manifest entry names it."""
+        if frame not in self._files:
+            raise KeyError(f"no frame {frame} in {self.folder}")
+        name = self._files[frame].get(self._product(kind))
+        if name is None:
+            source, field = self._listed_in[frame]
+            raise DatasetError(source, field, f"frame {frame} lists no {self._product(kind)}_ file")
+        return self.folder / name
 
     def _image(self, frame, kind, shape):
         path = self.path(frame, kind)
@@ -119,7 +141,79 @@ class Dataset:
 
     def fan_geometry(self):
         """The FanGeometry of the folder's fan images (their height from the first one)."""
-        return self.geometry.fan(self.fan(self.frames[0]).shape[0])
+        return self.geometry.fan(self.fan_shape()[0])
+
+    def fan_shape(self):
+        """(height, width) of the folder's fan images (the first one's)."""
+        if self._fan_shape is None:
+            from PIL import Image  # reads the header only
+
+            path = self.path(self.frames[0], "fan")
+            try:
+                with Image.open(path) as image:
+                    self._fan_shape = (image.height, image.width)
+            except OSError as error:
+                raise DatasetError(path, "", f"cannot read: {error}") from None
+        return self._fan_shape
+
+    # --- labels (sonar-render --labels; sonarsim.labels) ---
+
+    def _mask(self, frame, kind, fan):
+        shape = self.fan_shape() if fan else (self.geometry.rows, self.geometry.cols)
+        return _labels.read_mask(self.path(frame, f"fan_{kind}" if fan else kind), shape)
+
+    def instances(self, frame, fan=False):
+        """(M, Nb) uint16 (the fan's (H, W) with fan=True): each pixel's instance id, 0 for background."""
+        return self._mask(frame, "instances", fan)
+
+    def classes(self, frame, fan=False):
+        """uint16 mask of each pixel's category id (categories), 0 for background."""
+        return self._mask(frame, "classes", fan)
+
+    def shadows(self, frame, fan=False):
+        """uint16 mask: the id of the instance whose acoustic shadow each pixel is in, 0 elsewhere."""
+        return self._mask(frame, "shadows", fan)
+
+    def labels(self, frame):
+        """The frame's labels_NNNNNN.json, checked (sonarsim.labels.read_labels)."""
+        path = self.path(frame, "labels")
+        data = _labels.read_labels(path)
+        if data["frame"] != frame:
+            raise DatasetError(path, "field frame", f"is {data['frame']}, the manifest lists it as frame {frame}")
+        return data
+
+    def boxes(self, frame, fan=False):
+        """The frame's instances with pixels in that geometry: [{"id", "node", "name", "class", "category_id",
+        "pixels", "bbox": [x, y, w, h]}] (x the first column, y the first row, w and h in pixels: COCO's convention)."""
+        geometry = "fan" if fan else "polar"
+        path = self.path(frame, "labels")
+        out = []
+        for k, entry in enumerate(self.labels(frame)["instances"]):
+            if geometry not in entry:
+                raise DatasetError(path, f"field instances[{k}].fan", "missing (render with --labels --fan)")
+            if entry[geometry]["pixels"] > 0:
+                out.append({key: entry[key] for key in ("id", "node", "name", "class", "category_id")}
+                           | {"pixels": entry[geometry]["pixels"], "bbox": list(entry[geometry]["bbox"])})
+        return out
+
+    @property
+    def categories(self):
+        """{category id: class name} of the run's class catalogue (the manifest's labels.classes)."""
+        if self._categories is None:
+            name = next(n for n, m in self.manifests.items() if m is self.manifest)
+            labels = self.manifest.get("labels")
+            if not isinstance(labels, dict) or "classes" not in labels:
+                raise DatasetError(self.folder / name, "field labels.classes", "missing (render with --labels)")
+            self._categories = _labels.parse_catalogue(labels["classes"], self.folder / name, "labels.classes")
+        return self._categories
+
+    def coco(self, fan=False):
+        """The folder's COCO detection file, coco_polar.json (coco_fan.json with fan=True), parsed and checked
+        (sonarsim.labels.read_coco)."""
+        path = self.folder / f"coco_{'fan' if fan else 'polar'}.json"
+        if not path.is_file() and any(self.folder.glob(f"{path.stem}_frames_*.json")):
+            raise DatasetError(path, "", "missing: the folder holds shards' files (sonar-render --merge-shards)")
+        return _labels.read_coco(path)
 
     def layers(self, frame):
         """{part: {channel: array}} of the frame's EXR: 'rays' (Nr x Nb*S) and 'image' (M x Nb)."""
@@ -174,15 +268,31 @@ class Dataset:
     def __len__(self):
         return len(self.frames)
 
+    def frame_labels(self, frame, fan=False):
+        """{"instances", "classes", "shadows": masks, "boxes": boxes()}, and the same as fan_* with fan=True."""
+        out = {}
+        for prefix, in_fan in (("", False), ("fan_", True)) if fan else (("", False),):
+            for kind in _labels.MASKS:
+                out[prefix + kind] = self._mask(frame, kind, in_fan)
+            out[prefix + "boxes"] = self.boxes(frame, in_fan)
+        return out
+
     def __getitem__(self, index):
         frame = self.frames[index]
         layers = self.layers(frame) if self.load_layers or self.load_truth else None
         return Frame(frame, self._entries[frame].get("time_s", self.poses[frame].time_s), self.poses[frame],
                      self.polar(frame), self.fan(frame) if self.load_fan else None,
                      layers if self.load_layers else None,
-                     self.truth(frame, layers) if self.load_truth else None)
+                     self.truth(frame, layers) if self.load_truth else None,
+                     self.frame_labels(frame, self.load_fan) if self.load_labels else None)
 
     def torch(self, transform=None):
         """This dataset as a torch.utils.data.Dataset (needs PyTorch; see sonarsim.torch_adapter)."""
         from .torch_adapter import TorchDataset
         return TorchDataset(self, transform)
+
+    def detection(self, fan=False, transform=None):
+        """A torch.utils.data.Dataset for detection: items (image, target) with target's boxes, labels and masks
+        (needs PyTorch and labels; see sonarsim.torch_adapter.DetectionDataset)."""
+        from .torch_adapter import DetectionDataset
+        return DetectionDataset(self, fan, transform)
