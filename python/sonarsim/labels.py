@@ -124,6 +124,8 @@ def _check_box(source, where, geometry):
     pixels, bbox = geometry.get("pixels"), geometry.get("bbox")
     if not _is_int(pixels) or pixels < 0:
         _fail(source, f"{where}.pixels", f"must be a non-negative integer, got {pixels!r}")
+    if bbox is None and pixels == 0:   # an instance seen in the polar image and not in the fan
+        return
     if not isinstance(bbox, list) or len(bbox) != 4 or not all(_is_int(v) and v >= 0 for v in bbox):
         _fail(source, f"{where}.bbox", f"must be [x, y, w, h], non-negative integers, got {bbox!r}")
     if (pixels > 0) != (bbox[2] > 0 and bbox[3] > 0) or pixels > bbox[2] * bbox[3]:
@@ -132,7 +134,7 @@ def _check_box(source, where, geometry):
 
 def read_labels(path):
     """A frame's labels_NNNNNN.json, checked: {"frame": f, "instances": [{"id", "node", "name", "class",
-    "category_id", "polar": {"pixels", "bbox"}, "fan": {...} (with --fan)}]}."""
+    "category_id", "polar": {"pixels", "bbox"}, "fan": {...} (with --fan; "bbox": null without fan pixels)}]}."""
     data = read_json(path)
     if not isinstance(data, dict):
         _fail(path, "", "not a labels file (a JSON object is needed)")

@@ -1,8 +1,9 @@
 """A run folder with labels as sonar-render --labels --fan writes it (README, Labels), made here with numpy and
 Pillow from shapes drawn in the polar image, so that sonarsim's readers are tested without the renderer.
 
-Three frames (10, 11, 12) of a 100-bin, 60-beam sonar; three instances drawn as pixel shapes: a rectangle
-(barrel), an ellipse (cannon) and an L (rock, absent from frame 12), each with its acoustic shadow
+Three frames (10, 11, 12) of a 100-bin, 60-beam sonar; four instances drawn as pixel shapes: a rectangle
+(barrel), an ellipse (cannon), an L (rock, absent from frame 12) and one pixel (bottle, too small for the
+fan: its labels say "bbox": null there), each with its acoustic shadow
 (the same beams, farther bins, up to the top row or another object). The fans' masks take each fan
 pixel's nearest polar pixel; the COCO files' RLE comes from sonarsim.labels.encode, whose strings the
 tests check against hand-counted ones.
@@ -23,10 +24,11 @@ SONAR = {"name": "t", "azimuth_aperture_deg": 30.0, "elevation_aperture_deg": 12
 FAN_HEIGHT = 200
 FRAMES = (10, 11, 12)
 CATALOGUE = [{"id": 1, "name": "barrel"}, {"id": 2, "name": "cannon"}, {"id": 3, "name": "boat"},
-             {"id": 10, "name": "rock"}]
+             {"id": 6, "name": "bottle"}, {"id": 10, "name": "rock"}]
 # id, glTF node, node name, class, category id
 INSTANCES = [(1, 2, "Barrel", "barrel", 1), (2, 3, "Cannon", "cannon", 2), (3, 5, "Rock", "rock", 10),
-             (4, 6, "Boat", "boat", 3)]   # the boat is never in view: in the manifest, in no frame's labels
+             (4, 6, "Boat", "boat", 3),    # the boat is never in view: in the manifest, in no frame's labels
+             (5, 7, "Bottle", "bottle", 6)]   # one polar pixel in the nearest bin, which no fan pixel takes
 
 
 def shapes(frame):
@@ -35,6 +37,7 @@ def shapes(frame):
     d = 2 * (frame - FRAMES[0])
     out = {1: (rows >= 30 + d) & (rows < 38 + d) & (cols >= 10) & (cols < 18),
            2: ((rows - 55 - d) / 6.0) ** 2 + ((cols - 35) / 9.0) ** 2 <= 1.0}
+    out[5] = (rows == 99) & (cols == 30)
     if frame != FRAMES[-1]:
         out[3] = ((rows >= 75) & (rows < 86) & (cols >= 45) & (cols < 48)) | \
                  ((rows >= 83) & (rows < 86) & (cols >= 45) & (cols < 56))
@@ -115,8 +118,8 @@ def write_run(folder, frames=FRAMES, fan=True):
             entry = {"id": i, "node": node, "name": name, "class": cls, "category_id": category}
             for g in ("polar", "fan") if fan else ("polar",):
                 m = products["instances" if g == "polar" else "fan_instances"] == i
-                entry[g] = {"pixels": int(m.sum()), "bbox": labels.bbox_of(m)}
-            if entry["polar"]["pixels"] or entry.get("fan", {}).get("pixels"):
+                entry[g] = {"pixels": int(m.sum()), "bbox": labels.bbox_of(m) if m.any() else None}
+            if entry["polar"]["pixels"]:   # the instances with polar pixels
                 listed.append(entry)
         files.append(f"labels_{f:06d}.json")
         (folder / files[-1]).write_text(json.dumps({"frame": f, "instances": listed}, indent=1))

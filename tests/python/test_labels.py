@@ -187,7 +187,7 @@ class LabelledRun(WithRun):
     def test_masks_and_boxes(self):
         ds = sonarsim.Dataset(self.folder, fan=True, labels=True)
         self.assertEqual(ds.frames, list(labelled_run.FRAMES))
-        self.assertEqual(ds.categories, {1: "barrel", 2: "cannon", 3: "boat", 10: "rock"})
+        self.assertEqual(ds.categories, {1: "barrel", 2: "cannon", 3: "boat", 6: "bottle", 10: "rock"})
         fan_shape = ds.geometry.fan(labelled_run.FAN_HEIGHT).shape
         for f in ds.frames:
             for fan, shape in ((False, (100, 60)), (True, fan_shape)):
@@ -206,6 +206,9 @@ class LabelledRun(WithRun):
                     np.testing.assert_array_equal(classes[mask], b["category_id"])
                     self.assertEqual(ds.categories[b["category_id"]], b["class"])
         self.assertNotIn(3, [b["id"] for b in ds.boxes(12)])       # the rock is out of frame 12
+        self.assertIn(5, [b["id"] for b in ds.boxes(12)])          # the bottle's one pixel: not in the fan
+        self.assertNotIn(5, [b["id"] for b in ds.boxes(12, fan=True)])
+        self.assertIsNone(ds.labels(12)["instances"][-1]["fan"]["bbox"])
         self.assertEqual([b["bbox"] for b in ds.boxes(10) if b["id"] == 1], [[10, 30, 8, 8]])  # the drawn rectangle
         sample = ds[0]
         self.assertEqual(set(sample.labels), {"instances", "classes", "shadows", "boxes", "fan_instances",
@@ -294,7 +297,7 @@ class LabelledRun(WithRun):
                                 (lambda d: d["annotations"][1].update(category_id=4),
                                  r"annotations\[1\].category_id: no category 4"),
                                 (lambda d: d["annotations"].append(d["annotations"][0]),
-                                 r"annotations\[8\].id: annotation 655361"),
+                                 r"annotations\[11\].id: annotation 655361"),
                                 (lambda d: d.pop("images"), "images: a list is needed")):
             data = json.loads(json.dumps(good))
             change(data)
