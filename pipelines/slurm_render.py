@@ -4,6 +4,7 @@
     /usr/bin/python3 pipelines/slurm_render.py --input out/fig5/export --out out/fig5/images --shard-size 100
     /usr/bin/python3 pipelines/slurm_render.py --paper out/paper --shard-size 200 --partition batch --time 0:30:00
     /usr/bin/python3 pipelines/slurm_render.py --spec sweep.json --dry-run       # prints the sbatch lines
+    /usr/bin/python3 pipelines/slurm_render.py --objects out/objects --shard-size 100   # make_object_dataset.py's
 
 Run it again after a failure: the shards whose manifest is complete are not submitted again, the others are
 (each finishes only its missing frames), then the merge. Paths are used as given, relative ones from the folder
@@ -219,6 +220,8 @@ def run_submission(args, datasets):
     tasks, missing, merge = plan_tasks(datasets, args.shard_size)
     if not merge:
         print(f"slurm_render: every dataset is merged ({', '.join(d.out for d in datasets)}): nothing to submit")
+        for command in args.then:
+            print(f"then run: {shlex.join(command)}")
         return 0
     jobs = pathlib.Path(args.jobs_dir).resolve()
     logs = jobs / "logs"
@@ -250,7 +253,8 @@ def run_submission(args, datasets):
         raise SonarError(f"{len(tasks)} shards: task id {missing[-1]} is beyond the cluster's MaxArraySize "
                          f"({limit}): submit with a larger --shard-size")
     write_atomically(plan, json.dumps({"renderer": args.renderer, "datasets": [datasets[d].to_json() for d in merge],
-                                       "frames": [datasets[d].frames for d in merge]}, indent=1) + "\n")
+                                       "frames": [datasets[d].frames for d in merge], "then": args.then},
+                                      indent=1) + "\n")
     write_atomically(render_sh, render_script(datasets, tasks, args.renderer))
     write_atomically(merge_sh, merge_script(plan))
     logs.mkdir(parents=True, exist_ok=True)
@@ -278,6 +282,11 @@ def run_merge(plan_path):
         if problem:
             raise SonarError(f"{os.path.join(out, 'manifest.json')}: {problem}")
         print(f"{out}: merged, {len(frames)} frames")
+    for command in plan.get("then", []):  # e.g. make_object_dataset.py --finish: the splits' COCO and the card
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise SonarError(f"{shlex.join(command)} failed: {last_line(done)}")
+        print(done.stdout.strip())
     return 0
 
 
@@ -346,6 +355,24 @@ def paper_datasets(work, textures, trajectories, options):
     return datasets
 
 
+def object_datasets(out, options, renderer):
+    """The scenes of a dataset exported by make_object_dataset.py --export-only: each scene's export rendered
+    into its images/ with the plan's options (--labels, ...), then, after the merge, the splits' COCO files and
+    the card (make_object_dataset.py --finish)."""
+    from pipelines import make_object_dataset
+    plan = make_object_dataset.read_plan(out)
+    datasets = []
+    for scene in plan["scenes"]:
+        export, images = make_object_dataset.scene_dirs(out, scene)
+        if not (export / "poses.csv").is_file():
+            raise SonarError(f"{export}: not exported (make_object_dataset.py --export-only exports it)")
+        datasets.append(Dataset(scene["name"], images, {"input": str(export)},
+                                make_object_dataset.render_options(plan) + options, str(export)))
+    then = [[sys.executable, str(HERE / "make_object_dataset.py"), "--out", str(pathlib.Path(out).resolve()),
+             "--finish", "--renderer", renderer]]
+    return pathlib.Path(out).resolve().name, datasets, then
+
+
 def parse_args(argv):
     if "--" in argv:
         cut = argv.index("--")
@@ -359,6 +386,8 @@ def parse_args(argv):
     what.add_argument("--spec", help="a JSON file of datasets (a sweep): {\"datasets\": [{\"input\" or \"scene\", "
                                      "\"poses\", \"sonar\", \"out\", \"options\": [...]}]}")
     what.add_argument("--paper", metavar="WORK", help="the paper's datasets exported under WORK (out/paper)")
+    what.add_argument("--objects", metavar="OUT", help="the scenes of an object dataset exported by "
+                                                       "make_object_dataset.py --export-only")
     what.add_argument("--input", help="a folder exported by the add-on (scene, poses.csv, sonar.json)")
     what.add_argument("--scene", help="a glTF scene (with --poses and --sonar)")
     what.add_argument("--merge", metavar="PLAN", help=argparse.SUPPRESS)  # what the merge task runs
@@ -404,7 +433,10 @@ def main(argv=None):
         if args.merge:
             return run_merge(args.merge)
         args.renderer = args.renderer or make_dataset.find_renderer(None)
-        if args.spec:
+        args.then = []
+        if args.objects:
+            name, datasets, args.then = object_datasets(args.objects, args.options, args.renderer)
+        elif args.spec:
             name, datasets = datasets_from_spec(args.spec)
             for dataset in datasets:
                 dataset.options += args.options

@@ -24,8 +24,8 @@ if(SONAR_BLENDER)
 endif()
 
 # Blender-free: the per-dataset noise seeds, seabed_stats.py and image_stats.py on synthetic images (and the
-# real pings), the paper's tables.
-foreach(_test noise_seed seabed_stats image_stats reproduce_paper)
+# real pings), the paper's tables, the object dataset's plan, splits and counts.
+foreach(_test noise_seed seabed_stats image_stats reproduce_paper object_dataset)
   add_test(NAME pipelines_${_test} COMMAND ${SONAR_PYTHON} -m unittest -v test_${_test}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(pipelines_${_test} PROPERTIES LABELS "python;pipelines" TIMEOUT 120)
