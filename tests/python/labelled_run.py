@@ -72,9 +72,9 @@ def polar_image(frame, instances, shadows):
     return np.clip(image, 0, 255).astype(np.uint8)
 
 
-def fan_of(geometry, mask):
-    """The fan's mask: each fan pixel's nearest polar pixel, 0 outside the fan."""
-    fan = geometry.fan(FAN_HEIGHT)
+def fan_of(geometry, mask, height=FAN_HEIGHT):
+    """The fan's mask (`height` rows): each fan pixel's nearest polar pixel, 0 outside the fan."""
+    fan = geometry.fan(height)
     out = np.zeros(fan.shape, mask.dtype)
     y, x = np.nonzero(fan.mask())
     r, theta = fan.pixel_to_polar(x, y)

@@ -20,8 +20,9 @@ def _box_triangles(lo, hi):
     return corners, [i for a, b, c, d in faces for i in (a, b, c, a, c, d)]
 
 
-def write_scene(folder):
-    """scene.gltf in `folder`: node 0 an empty root, node 1 the seabed (20 m square at z = 0), node 2 the box."""
+def write_scene(folder, box_class=None):
+    """scene.gltf in `folder`: node 0 an empty root, node 1 the seabed (20 m square at z = 0), node 2 the box,
+    of class `box_class` if given (its node's extras.sonar_class, as the add-on exports it)."""
     blob = bytearray()
     accessors, views, meshes = [], [], []
 
@@ -50,8 +51,9 @@ def write_scene(folder):
     mesh("seabed", [(3 - h, -h, SEABED_Z), (3 + h, -h, SEABED_Z), (3 + h, h, SEABED_Z), (3 - h, h, SEABED_Z)],
          [0, 1, 2, 0, 2, 3], 0)
     mesh("box", *_box_triangles(BOX_LO, BOX_HI), 1)
+    box = {"name": "box", "mesh": 1, **({"extras": {"sonar_class": box_class}} if box_class else {})}
     gltf = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
-            "nodes": [{"name": "root", "children": [1, 2]}, {"name": "seabed", "mesh": 0}, {"name": "box", "mesh": 1}],
+            "nodes": [{"name": "root", "children": [1, 2]}, {"name": "seabed", "mesh": 0}, box],
             "meshes": meshes, "accessors": accessors, "bufferViews": views,
             "materials": [{"name": "sand", "pbrMetallicRoughness": {"baseColorFactor": [SEABED_REFLECTIVITY, 1, 1, 1]}},
                           {"name": "steel", "pbrMetallicRoughness": {"baseColorFactor": [BOX_REFLECTIVITY, 1, 1, 1]}}],

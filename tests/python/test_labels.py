@@ -474,3 +474,117 @@ class ContactSheet(WithRun):
         self.assertEqual(vis.choose_frames(list(range(100)), None, limit=5), [0, 25, 50, 74, 99])
         with self.assertRaisesRegex(ValueError, "not A:B"):
             vis.choose_frames([1], "5")
+
+
+def renderer_has_labels():
+    if not RENDERER:
+        return False
+    done = subprocess.run([RENDERER, "--help"], capture_output=True, text=True)
+    return "--labels" in done.stdout + done.stderr
+
+
+@unittest.skipUnless(renderer_has_labels(), "set SONAR_RENDER to a sonar-render with --labels")
+class RendererLabels(unittest.TestCase):
+    """The seabed and box of scenes.py, the box of class barrel, rendered with --labels --fan --ground-truth:
+    what sonarsim reads of the masks, the labels files and the COCO files agrees, and with the ground truth."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="sonarsim_render_labels_")
+        root = pathlib.Path(cls.tmp.name)
+        inputs = root / "inputs"
+        inputs.mkdir()
+        scenes.write_scene(inputs, box_class="barrel")
+        scenes.write_poses(inputs)
+        scenes.write_sonar(inputs, "paper")
+        cls.folder = root / "run"
+        command = [RENDERER, "--scene", str(inputs / "scene.gltf"), "--poses", str(inputs / "poses.csv"),
+                   "--sonar", str(inputs / "sonar_paper.json"), "--out", str(cls.folder), "--no-noise", "-q",
+                   "--labels", "--fan", "--ground-truth"]
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(command)}: {done.stderr.strip()}")
+        cls.ds = sonarsim.Dataset(cls.folder, fan=True, labels=True, ground_truth=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_manifest(self):
+        ds = self.ds
+        self.assertEqual(ds.frames, [10, 11, 12])
+        self.assertEqual(ds.categories, labels.class_catalogue())     # the project's catalogue, by default
+        self.assertEqual(ds.manifest["labels"]["instances"],
+                         [{"id": 1, "node": 2, "name": "box", "class": "barrel", "category_id": 1}])
+        for f in ds.frames:
+            for kind in ("labels", "instances", "classes", "shadows", "fan_instances", "fan_classes", "fan_shadows"):
+                self.assertTrue(ds.path(f, kind).is_file(), kind)
+
+    def test_masks_boxes_and_the_pixel_rule(self):
+        ds = self.ds
+        seen = 0
+        for f in ds.frames:
+            instances, classes, shadows = ds.instances(f), ds.classes(f), ds.shadows(f)
+            self.assertLessEqual(set(np.unique(instances)), {0, 1})
+            self.assertLessEqual(set(np.unique(shadows)), {0, 1})
+            np.testing.assert_array_equal(classes, np.where(instances == 1, 1, 0))       # barrel is category 1
+            truth = ds.truth(f)
+            # The box's pixels: an echo of which the box (node 2: object id 3) gives at least half.
+            rule = (truth["object_id"] == 3) & (truth["object_share"] >= 0.5)
+            np.testing.assert_array_equal(instances == 1, rule)
+            self.assertFalse(np.any((shadows == 1) & (instances == 1)))   # a shadow pixel has no echo
+            self.assertTrue(np.all(truth["shadow"][shadows == 1]))        # and is the ground truth's shadow
+            for fan in (False, True):
+                mask = ds.instances(f, fan)
+                boxes = ds.boxes(f, fan)
+                self.assertEqual([b["id"] for b in boxes], [1] if np.any(mask == 1) else [])
+                for b in boxes:
+                    self.assertEqual(b["pixels"], int((mask == 1).sum()))
+                    self.assertEqual(b["bbox"], labels.bbox_of(mask == 1))
+                    self.assertEqual((b["class"], b["category_id"], b["node"]), ("barrel", 1, 2))
+            seen += int(np.any(instances == 1))
+        self.assertEqual(seen, 3)   # the box is in every frame (test_renderer_agreement sees it too)
+
+    def test_fan_masks_take_the_nearest_polar_pixel(self):
+        ds = self.ds
+        for f in ds.frames:
+            for kind in labels.MASKS:
+                polar, fan = getattr(ds, kind)(f), getattr(ds, kind)(f, fan=True)
+                np.testing.assert_array_equal(fan, labelled_run.fan_of(ds.geometry, polar, ds.fan_shape()[0]))
+
+    def test_coco_equals_the_masks(self):
+        ds = self.ds
+        for fan in (False, True):
+            coco = ds.coco(fan)
+            shape = ds.fan_shape() if fan else (120, 32)
+            self.assertEqual([(i["id"], i["file_name"], i["height"], i["width"]) for i in coco["images"]],
+                             [(f, f"{'fan' if fan else 'frame'}_{f:06d}.png", *shape) for f in ds.frames])
+            self.assertEqual({c["id"]: c["name"] for c in coco["categories"]}, labels.class_catalogue())
+            self.assertEqual({c["supercategory"] for c in coco["categories"]}, {"object"})
+            annotations = {a["image_id"]: a for a in coco["annotations"]}
+            self.assertEqual(len(annotations), len(coco["annotations"]))    # one object: one annotation an image
+            for f in ds.frames:
+                mask = ds.instances(f, fan) == 1
+                if not mask.any():
+                    self.assertNotIn(f, annotations)
+                    continue
+                a = annotations[f]
+                self.assertEqual((a["id"], a["category_id"], a["iscrowd"]), (f * 65536 + 1, 1, 0))
+                np.testing.assert_array_equal(labels.decode(a["segmentation"]), mask)   # our reader of the RLE
+                self.assertEqual(a["area"], int(mask.sum()))
+                self.assertEqual(a["bbox"], [float(v) for v in labels.bbox_of(mask)])
+
+    def test_detection_and_sheet(self):
+        ds = self.ds
+        fake = types.SimpleNamespace(from_numpy=lambda a: a)
+        for fan in (False, True):
+            f = ds.frames[0]
+            image, target = torch_adapter.detection_item(f, ds.fan(f) if fan else ds.polar(f), ds.boxes(f, fan),
+                                                         ds.instances(f, fan), fake)
+            x, y, w, h = ds.boxes(f, fan)[0]["bbox"]
+            np.testing.assert_array_equal(target["boxes"], [[x, y, x + w, y + h]])
+            np.testing.assert_array_equal(target["masks"][0], ds.instances(f, fan) == 1)
+        out = pathlib.Path(self.enterContext(tempfile.TemporaryDirectory()))
+        for args in ((), ("--fan", "--shadows")):
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.assertEqual(vis.main([str(self.folder), "--out", str(out / f"sheet{len(args)}.png"), *args]), 0)
