@@ -5,6 +5,10 @@ find_program(SONAR_BLENDER blender)
 add_test(NAME addon_core COMMAND ${SONAR_PYTHON} -m unittest -v test_core
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(addon_core PROPERTIES LABELS "python;addon" TIMEOUT 60)
+# The object library's meshes against closed forms (watertight, volumes, extents, placement).
+add_test(NAME addon_objects COMMAND ${SONAR_PYTHON} -m unittest -v test_objects
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(addon_objects PROPERTIES LABELS "python;addon" TIMEOUT 60)
 
 if(SONAR_BLENDER)
   set(_blender_run ${SONAR_BLENDER} -b --factory-startup --python-exit-code 1

@@ -126,7 +126,8 @@ def _validate_boat(v):
 def _validate_wreck(v):
     _need(v["thickness"] < 0.1 * min(v["beam"], v["depth"]), "wreck", "thickness",
           "must be below 0.1 x beam and depth")
-    _need(v["frame_size"] < 0.3 * min(v["beam"], v["depth"]), "wreck", "frame_size", "must be below 0.3 x beam and depth")
+    _need(v["frame_size"] < 0.3 * min(v["beam"], v["depth"]), "wreck", "frame_size",
+          "must be below 0.3 x beam and depth")
 
 
 def _validate_tyre(v):
@@ -273,19 +274,22 @@ KINDS = {k.name: k for k in [
         }, 0.9, assemblies.anchor, None, burial_range=(0.0, 0.4), tilt_max=0.05,
         source="steel / cast iron"),
     ObjectKind(
-        "rock", "Rock", "A boulder: an icosphere with seeded smooth radial displacement, flattened and elongated.",
+        "rock", "Rock", "A boulder: an icosphere with seeded smooth radial displacement, flattened and "
+        "elongated.",
         {
             # A boulder of 0.8 m, somewhat flattened (height 0.7 of its width) as boulders lie.
             "diameter": _f(0.8, 0.02, 10.0, (0.3, 1.5), "width across y before displacement"),
             "flatness": _f(0.7, 0.1, 1.0, (0.4, 1.0), "height / width"),
             "elongation": _f(1.2, 1.0, 4.0, (1.0, 1.6), "length (x) / width (y)"),
             "roughness": _f(0.15, 0.0, 0.4, (0.05, 0.3), "displacement amplitude, a share of the radius"),
-            "subdivisions": Param(0, 1, 6, None, "int", "icosphere subdivisions; 0: edges near 2.5 cm chord error limit",
+            "subdivisions": Param(0, 1, 6, None, "int",
+                                  "icosphere subdivisions; 0: the fewest with a chord error below 2.5 mm",
                                   auto_zero=True),
         }, 0.6, misc.rock, None, burial_range=(0.0, 0.4), tilt_max=0.3,
         source="granite/basalt has a high impedance, but a rough weathered face scatters less back"),
     ObjectKind(
-        "concrete_block", "Concrete block", "A concrete block (mooring sinker, armour unit): a box with chamfered edges.",
+        "concrete_block", "Concrete block",
+        "A concrete block (mooring sinker, armour unit): a box with chamfered edges.",
         {
             # A 1.2 x 0.6 x 0.6 m block (about 1 t) with 20 mm chamfers, as cast for moorings and breakwaters.
             "width": _f(1.2, 0.02, 20.0, (0.4, 2.0), "size along x"),

@@ -37,7 +37,7 @@ def boat(values, seed):
     n = values["segments"] or segments_for(max(values["beam"] / 2.0, values["depth"]))
     n += n % 2
     m = n // 2
-    stations = max(16, math.ceil(length / 0.15))
+    stations = max(16, math.ceil(length / 0.3) * 2)  # even: a station amidships (u = 0), about 0.15 m apart
     values["segments"], values["stations"] = n, stations
     thetas = [math.pi * j / m for j in range(m + 1)]
     rows = []
@@ -79,7 +79,7 @@ def wreck(values, seed):
     n = values["segments"] or segments_for(max(half, depth))
     n += n % 2
     m = n // 2
-    stations = max(8, math.ceil(length / 0.15))
+    stations = max(8, math.ceil(length / 0.3) * 2)
     values["segments"], values["stations"] = n, stations
     angle = tear(values, seed)
 

@@ -165,8 +165,9 @@ def bottle(values, seed):
     z_lip = h - lip_height(values)
     steps = _curve_steps((r - rn) * (math.pi / values["shoulder"]) ** 2 / 2.0, values["shoulder"])
     profile = [(0.0, 0.0), (r, 0.0)]
-    profile += [(bottle_radius(values, z_body + values["shoulder"] * i / steps), z_body + values["shoulder"] * i / steps)
-                for i in range(steps + 1)]
+    for i in range(steps + 1):
+        z = z_body + values["shoulder"] * i / steps
+        profile.append((bottle_radius(values, z), z))
     profile += [(rn, z_lip), (rn * 1.15, z_lip), (rn * 1.15, h), (0.0, h)]
     n = _segments(values, r)
     values["segments"] = n

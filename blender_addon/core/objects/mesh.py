@@ -154,7 +154,7 @@ class Builder:
         self.end()
 
     def convex(self, points, faces, name):
-        """A convex shell from its points and faces (any order): each face turned to face away from the centroid."""
+        """A convex shell from its points and planar convex faces (any winding): each turned away from the centroid."""
         self.begin(name)
         base = len(self.vertices)
         for p in points:
@@ -166,7 +166,8 @@ class Builder:
             m = [sum(p[i] for p in pts) / len(pts) for i in range(3)]
             if sum(n[i] * (m[i] - c[i]) for i in range(3)) < 0:
                 f = tuple(reversed(f))
-            self.face(tuple(base + i for i in f))
+            for i in range(1, len(f) - 1, 2):  # a polygon of 5+ sides as a fan of quads (and a triangle)
+                self.face(tuple(base + j for j in (f[0],) + tuple(f[i:i + 3])))
         self.end()
 
     def box(self, center, size, name="box", transform=None):
