@@ -24,7 +24,11 @@ from . import materials
 from .compat import smooth_by_angle
 from .export import BACKGROUND, CLASS_KEY
 
-SMOOTH_ANGLE = math.radians(30.0)  # faces meeting at more than this keep a sharp edge (hoops, rims, chamfers)
+# Faces meeting at more than this keep a sharp edge (hoops, rims, the ends of a pipe). Curved surfaces have
+# 8 segments or more around (core.objects.mesh.MIN_SEGMENTS): 45 degrees from facet to facet at most.
+SMOOTH_ANGLE = math.radians(50.0)
+# Kinds whose flat faces meet at less than that: the concrete block's 45-degree chamfers stay sharp.
+SMOOTH_ANGLES = {"concrete_block": math.radians(30.0)}
 KIND_CLASS = "KIND"                # the operator's class choice: the kind's own class
 
 CLASS_NAMES = catalogue.class_names()  # read once: Blender keeps pointers to the enum's strings
@@ -72,12 +76,12 @@ def _set_class_item(obj, value):
     set_class(obj, _CLASS_ITEMS[value][0])
 
 
-def mesh_from(name, mesh):
+def mesh_from(name, mesh, smooth_angle=SMOOTH_ANGLE):
     """A Blender mesh of a core.objects Mesh (faces as they are: triangles and quads), smooth shaded by angle."""
     data = bpy.data.meshes.new(name)
     data.from_pydata([tuple(v) for v in mesh.vertices], [], [tuple(f) for f in mesh.faces])
     data.validate(verbose=False)
-    smooth_by_angle(data, SMOOTH_ANGLE)
+    smooth_by_angle(data, smooth_angle)
     data.update()
     return data
 
@@ -104,7 +108,7 @@ def add_object(collection, kind, location=(0.0, 0.0, 0.0), rotation_z=0.0, seed=
         raise SonarError(f"{kind}: reflectivity {reflectivity!r} must be a number in [0, 1]")
     sonar_class = checked_class(spec.name if sonar_class == KIND_CLASS else sonar_class)
     name = name or kind
-    obj = bpy.data.objects.new(name, mesh_from(name, mesh))
+    obj = bpy.data.objects.new(name, mesh_from(name, mesh, SMOOTH_ANGLES.get(kind, SMOOTH_ANGLE)))
     set_class(obj, sonar_class)
     obj.rotation_mode = "XYZ"
     obj.rotation_euler = placed["rotation_euler"]
