@@ -6,7 +6,8 @@ an odd width so that the boresight runs down the centre column. Pixel centres
 are at integer (x, y), x to the right, y down; the apex is at
 x = (width - 1) / 2, y = height - 1/2. Each fan pixel inside the window
 (Rmin < r <= Rmax, |theta| <= A/2) is the bilinear value of the polar image at
-its (row, column), as the renderer draws it; the rest are 0.
+its (row, column), as the renderer draws it; the rest are 0. The label masks'
+fans (--labels --fan) take the nearest polar pixel instead (nearest()).
 """
 import math
 
@@ -88,4 +89,17 @@ class FanGeometry:
         else:
             out = np.zeros(self.shape, np.float32)
             out[y, x] = value
+        return out
+
+    def nearest(self, polar):
+        """The fan of a polar mask (rows x beams) as the renderer draws the label masks: each fan pixel inside the
+        window takes the value of its nearest polar pixel, never a blend (the bilinear taps' row and column whose
+        weight is at least 1/2, a tie going to the second tap); the rest are 0. Same dtype as `polar`."""
+        g = self.geometry
+        polar = np.asarray(polar)
+        if polar.shape != (g.rows, g.cols):
+            raise ValueError(f"polar mask is {polar.shape}, the sonar's is {(g.rows, g.cols)}")
+        y, x, ((r0, r1, rt), (c0, c1, ct)) = self._lookup()
+        out = np.zeros(self.shape, polar.dtype)
+        out[y, x] = polar[np.where(rt < 0.5, r0, r1), np.where(ct < 0.5, c0, c1)]
         return out

@@ -37,7 +37,7 @@ def shapes(frame):
     d = 2 * (frame - FRAMES[0])
     out = {1: (rows >= 30 + d) & (rows < 38 + d) & (cols >= 10) & (cols < 18),
            2: ((rows - 55 - d) / 6.0) ** 2 + ((cols - 35) / 9.0) ** 2 <= 1.0}
-    out[5] = (rows == 99) & (cols == 30)
+    out[5] = (rows == 99) & (cols == 29)
     if frame != FRAMES[-1]:
         out[3] = ((rows >= 75) & (rows < 86) & (cols >= 45) & (cols < 48)) | \
                  ((rows >= 83) & (rows < 86) & (cols >= 45) & (cols < 56))
@@ -74,14 +74,7 @@ def polar_image(frame, instances, shadows):
 
 def fan_of(geometry, mask, height=FAN_HEIGHT):
     """The fan's mask (`height` rows): each fan pixel's nearest polar pixel, 0 outside the fan."""
-    fan = geometry.fan(height)
-    out = np.zeros(fan.shape, mask.dtype)
-    y, x = np.nonzero(fan.mask())
-    r, theta = fan.pixel_to_polar(x, y)
-    row = np.clip(np.rint(geometry.row_of_range(r)), 0, geometry.rows - 1).astype(int)
-    col = np.clip(np.rint(geometry.col_of_azimuth(theta)), 0, geometry.cols - 1).astype(int)
-    out[y, x] = mask[row, col]
-    return out
+    return geometry.fan(height).nearest(mask)
 
 
 def save_png(path, array):

@@ -161,6 +161,28 @@ class Catalogue(unittest.TestCase):
             self.assertTrue(str(e.exception).startswith(f"{path}: field {message}"), str(e.exception))
 
 
+class FanOfMasks(unittest.TestCase):
+    def test_nearest_polar_pixel(self):
+        """Each fan pixel of a mask whose values name their polar pixel (64 row + column) takes one whose centre
+        is within half a bin and half a beam of the fan pixel's (range, azimuth); outside the fan, 0."""
+        g = sonarsim.SonarGeometry(labelled_run.SONAR)
+        fan = g.fan(300)
+        rows, cols = np.mgrid[0:100, 0:60]
+        named = (64 * rows + cols + 1).astype(np.uint16)
+        out = fan.nearest(named)
+        self.assertEqual((out.shape, out.dtype), (fan.shape, np.uint16))
+        inside = fan.mask()
+        np.testing.assert_array_equal(out[~inside], 0)
+        y, x = np.nonzero(inside)
+        row, col = np.divmod(out[y, x].astype(np.int64) - 1, 64)
+        r, theta = fan.pixel_to_polar(x, y)
+        u, v = np.clip(g.row_of_range(r), 0, 99), np.clip(g.col_of_azimuth(theta), 0, 59)
+        self.assertLessEqual(np.max(np.abs(row - u)), 0.5 + 1e-5)
+        self.assertLessEqual(np.max(np.abs(col - v)), 0.5 + 1e-5)
+        with self.assertRaisesRegex(ValueError, "polar mask is"):
+            fan.nearest(np.zeros((3, 3), np.uint16))
+
+
 class WithRun(unittest.TestCase):
     """A run made by labelled_run.py in cls.folder, and what was drawn in it, cls.drawn."""
 
