@@ -103,6 +103,8 @@ def add_seabed(collection, size=(10.0, 10.0), texture="gaussian", resolution=102
     photo = texture.startswith("photo_")
     if photo and relief_m > 0:
         raise SonarError("a relief (macro-texture) needs a generated texture, not a photo")
+    if sonar is not None:
+        bpy.context.view_layer.update()  # a sonar just added or moved by a script: its matrix_world follows
     scale = seabed_scale(sonar) if sonar is not None else None
     if metres_per_texel is None:
         metres_per_texel = (scale.metres_per_texel(texture) if scale is not None
