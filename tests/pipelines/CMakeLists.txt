@@ -13,6 +13,11 @@ if(SONAR_BLENDER)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
     set_tests_properties(pipelines_make_dataset PROPERTIES LABELS "blender;pipelines;end_to_end" TIMEOUT 300
                          ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>")
+    # The paper's Fig. 4 (fig4.py --quick): each position sees its object and its shadow where the geometry says.
+    add_test(NAME pipelines_fig4_run COMMAND ${SONAR_PYTHON} -m unittest -v test_fig4_run
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    set_tests_properties(pipelines_fig4_run PROPERTIES LABELS "blender;pipelines" TIMEOUT 300
+                         ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>;SONAR_BLENDER=${SONAR_BLENDER}")
   endif()
   if(TARGET sonar-render AND TARGET sonar-register)
     # The paper's reproduction in miniature: one dataset, 3 frames (the whole one is not a test: ~10 min).
