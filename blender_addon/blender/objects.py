@@ -222,7 +222,6 @@ class VIEW3D_MT_sonar_object_add(bpy.types.Menu):
 
     def draw(self, _context):
         layout = self.layout
-        layout.operator_context = "EXEC_REGION_WIN"
         for kind in library.KINDS.values():
             layout.operator(SONAR_OT_add_object.bl_idname, text=kind.label).kind = kind.name
 

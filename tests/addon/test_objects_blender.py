@@ -127,6 +127,9 @@ class AddObjectTest(unittest.TestCase):
         self.assertEqual(len(obj.data.vertices), len(core.vertices), kind)
         self.assertEqual(len(obj.data.polygons), len(core.faces), kind)
         self.assertEqual(closed_problems(obj), [], kind)
+        co = np.empty(len(obj.data.vertices) * 3)
+        obj.data.vertices.foreach_get("co", co)  # the core's vertices, in order, to single precision
+        np.testing.assert_allclose(co.reshape(-1, 3), np.array(core.vertices), rtol=0, atol=1e-6, err_msg=kind)
         self.assertEqual(obj["sonar_class"], library.KINDS[kind].name)
         self.assertEqual(obj.sonar_object_class, library.KINDS[kind].name)
         self.assertAlmostEqual(reflectivity(obj), library.KINDS[kind].reflectivity, places=6)
