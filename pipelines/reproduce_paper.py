@@ -8,7 +8,8 @@ Each dataset (six seabeds x trajectories 1-3, make_dataset.py: Blender exports t
 renders it) is registered with sonar-register. One Blender start per seabed exports its three trajectories;
 two seabeds are worked on at a time (--jobs), each process on one thread. docs/paper/ gets README.md (the tables side by side with the paper's, the findings, the choices),
 results.csv (every dataset's RMSE and mean error), the Fig. 7 and Fig. 9 equivalents, and timing.md (where
-the run's time went: the only file that differs between two runs).
+the run's time went: the only file that differs between two runs). Then the paper's Fig. 4 (fig4.py in
+Blender: a cannon, a barrel and a boat seen from A, B and C) into docs/fig4/ (--fig4 DIR, --no-fig4).
 """
 import argparse
 import concurrent.futures
@@ -26,7 +27,7 @@ import time
 if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from pipelines import REPO, fig5, make_dataset  # fig5: Blender-free at import (the scene's constants)
+from pipelines import REPO, fig4, fig5, make_dataset  # fig4, fig5: Blender-free at import (the scenes' constants)
 from pipelines.paper_datasets import SEABED_LABELS, SEABED_TEXTURES, TRAJECTORIES
 import sonarsim
 from sonarsim.atomic import write_atomically
@@ -290,6 +291,7 @@ class Run:
         self.export_times = {}  # texture -> wall seconds of its Blender export (all its trajectories)
         self.times = {}  # (texture, trajectory) -> {"render", "register"} wall seconds
         self.frames = {}
+        self.fig4_seconds = None  # wall seconds of the Fig. 4 step, when it ran
 
     def log(self, text):
         with self.lock:
@@ -509,6 +511,9 @@ def timing_markdown(run, keys, total_wall, cpu, settings):
         lines.append(f"| {dataset_name(*key)} | {run.frames[key]} | {t['render']:.1f} | {t['register']:.1f} |")
     lines += ["", "| seabed | Blender export of its trajectories (s) |", "|---|---|"]
     lines += [f"| {t} | {run.export_times[t]:.1f} |" for t in TABLE_ORDER if t in run.export_times]
+    if run.fig4_seconds is not None:
+        lines += ["", f"Then Fig. 4 (`pipelines/fig4.py` in Blender: the scene, its export, 3 frames rendered, the "
+                      f"overview and the figure): {run.fig4_seconds:.1f} s."]
     return "\n".join(lines) + "\n"
 
 
@@ -530,6 +535,8 @@ def parse_args(argv):
     p.add_argument("--renderer", help="path of sonar-render")
     p.add_argument("--register", help="path of sonar-register")
     p.add_argument("--blender", default="blender")
+    p.add_argument("--fig4", help="where Fig. 4's images go (default docs/fig4; with --docs DIR, DIR/fig4)")
+    p.add_argument("--no-fig4", action="store_true", help="leave Fig. 4 out")
     args = p.parse_args(argv)
     if args.limit is not None and args.limit < 2:
         p.error("--limit must be at least 2 (a pair)")
@@ -537,6 +544,11 @@ def parse_args(argv):
         p.error("--jobs and --threads must be at least 1")
     if args.fan_height is not None and args.fan_height < 64:
         p.error("--fan-height must be at least 64")
+    docs = pathlib.Path(args.docs).resolve()
+    if args.fig4 is None:
+        args.fig4 = REPO / "docs" / "fig4" if docs == (REPO / "docs" / "paper").resolve() else docs / "fig4"
+    args.fig4 = pathlib.Path(args.fig4).resolve()
+    args.with_fig4 = not (args.no_fig4 or args.reuse)  # --reuse builds nothing: the pages only
     return args
 
 
@@ -552,10 +564,21 @@ def main(argv=None):
         if not args.overwrite:
             taken = [docs / f for f in outputs if (docs / f).exists()]
             taken += [] if args.reuse else [run.folder(k) for k in keys if run.folder(k).exists()]
+            if args.with_fig4:
+                taken += [f for f in fig4.outputs(args.fig4) if f.exists()]
+                taken += [f for f in (run.work / "fig4" / "export", run.work / "fig4" / "images") if f.exists()]
             if taken:
                 raise PipelineError(f"{taken[0]}: exists (--overwrite to replace it)")
         if not args.reuse:
             run.build_all(keys)
+        if args.with_fig4:
+            fig4_started = time.monotonic()
+            try:
+                fig4.run_in_blender(args.fig4, run.work / "fig4", args.blender, args.overwrite, args.renderer)
+            except sonarsim.programs.ProgramError as error:
+                raise PipelineError(f"Fig. 4: {error}") from None
+            run.fig4_seconds = time.monotonic() - fig4_started
+            run.log(f"Fig. 4: {args.fig4}/fig4.png in {run.fig4_seconds:.1f} s")
         summaries = run.summaries(keys)
         figures = []
         for name, key, source in FIGURES:
