@@ -370,11 +370,10 @@ def fan_window(images_dir, fan_image):
     return fan_image.crop((0, max(int(rows[0]) - 2, 0), fan_image.width, min(int(rows[-1]) + 3, fan_image.height)))
 
 
-PANEL_HEIGHT = 400
-
-
 def compose(overview_path, images_dir):
-    """fig4.png: the overview above the three positions' fan and polar images, each panel titled."""
+    """fig4.png: the overview above the three positions' fan and polar images, each panel titled. The fans
+    keep their pixels (cropped to the window); the polar images are drawn two pixels a beam, as high as the
+    fans (their own pixels are in A_polar.png, ...)."""
     from PIL import Image, ImageDraw
 
     overview = Image.open(overview_path).convert("RGB")
@@ -382,12 +381,9 @@ def compose(overview_path, images_dir):
     for t in TARGETS:
         frame = FRAME_OF[t.letter]
         fan_image = fan_window(images_dir, Image.open(images_dir / f"fan_{frame:06d}.png").convert("L"))
-        fan_image = fan_image.resize((round(fan_image.width * PANEL_HEIGHT / fan_image.height), PANEL_HEIGHT),
-                                     Image.LANCZOS)
-        # The polar image (512 bins x 96 beams) two pixels a beam, so that it reads beside the fan.
         polar = Image.open(images_dir / f"frame_{frame:06d}.png").convert("L")
-        polar = polar.resize((polar.width * 2, PANEL_HEIGHT), Image.LANCZOS)
-        panel = Image.new("RGB", (fan_image.width + 10 + polar.width, title + PANEL_HEIGHT), "white")
+        polar = polar.resize((polar.width * 2, fan_image.height), Image.LANCZOS)
+        panel = Image.new("RGB", (fan_image.width + 10 + polar.width, title + fan_image.height), "white")
         panel.paste(fan_image.convert("RGB"), (0, title))
         panel.paste(polar.convert("RGB"), (fan_image.width + 10, title))
         draw = ImageDraw.Draw(panel)

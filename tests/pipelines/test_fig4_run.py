@@ -241,8 +241,11 @@ class Fig4Run(unittest.TestCase):
                     np.testing.assert_array_equal(np.asarray(mine), np.asarray(rendered), name)
         with Image.open(self.out / "overview.png") as overview, Image.open(self.out / "fig4.png") as figure:
             self.assertEqual(overview.size, (384, 180))  # --quick
-            # The overview above the panels, scaled to their width.
-            self.assertGreater(figure.height, fig4.PANEL_HEIGHT + overview.height * figure.width / overview.width)
+            # The overview, scaled to the panels' width, above the fans of the window (R_min cos(A/2) to R_max
+            # ahead, at the fan's height / R_max pixels a metre).
+            g = self.grid
+            window_rows = (g.r1 - g.r0 * math.cos(g.aperture / 2)) * g.rows / g.r1
+            self.assertGreater(figure.height, overview.height * figure.width / overview.width + window_rows)
 
     def test_nothing_is_replaced_without_overwrite(self):
         before = {p.name: p.read_bytes() for p in self.out.iterdir()}
