@@ -4,7 +4,7 @@
 
 Builds the scene with the add-on's object library (api.add_object) on a textured seabed, puts the
 DIDSON 300 (preset didson300) at A, B and C, each in front of one object (frames 1, 2 and 3 of one
-sonar), exports it (OUT's work folder, --work, default out/fig4: export/), renders it with sonar-render
+sonar), exports it into the work folder (--work, default out/fig4: export/), renders it with sonar-render
 (images/: polar, fan and the EXR ground truth, and the labels when the renderer has --labels), then
 renders an overview of the 3-D scene with Blender's own renderer (Workbench, or Cycles on the CPU with
 --engine cycles) with the three sonars, their fans and the letters A, B and C, and writes into OUT:
@@ -147,9 +147,9 @@ def _flat_material(bpy, name, colour, alpha=1.0, emission=0.0):
         socket.default_value = (*colour, 1.0)
         bsdf.inputs["Emission Strength"].default_value = emission
     if alpha < 1.0:
-        material.blend_method = "BLEND"
-        if hasattr(material, "shadow_method"):
-            material.shadow_method = "NONE"
+        for name, value in (("blend_method", "BLEND"), ("shadow_method", "NONE")):  # Blender 5 drops both
+            if hasattr(material, name):
+                setattr(material, name, value)
     return material
 
 
