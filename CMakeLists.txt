@@ -86,6 +86,10 @@ include(GNUInstallDirs)
 set(SONAR_PRESET_DIR "${CMAKE_CURRENT_SOURCE_DIR}/renderer/presets")
 file(RELATIVE_PATH SONAR_INSTALLED_PRESET_DIR "${CMAKE_INSTALL_FULL_BINDIR}"
      "${CMAKE_INSTALL_FULL_DATADIR}/sonarsim/presets")
+# The class catalogue of the labels, found the same way.
+set(SONAR_CLASSES_FILE "${CMAKE_CURRENT_SOURCE_DIR}/renderer/classes/sonar_classes.json")
+file(RELATIVE_PATH SONAR_INSTALLED_CLASSES_FILE "${CMAKE_INSTALL_FULL_BINDIR}"
+     "${CMAKE_INSTALL_FULL_DATADIR}/sonarsim/classes.json")
 
 add_subdirectory(renderer)
 add_subdirectory(registration)

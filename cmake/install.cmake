@@ -4,6 +4,7 @@
 #
 #   PREFIX/bin/sonar-render, sonar-register
 #   PREFIX/share/sonarsim/presets/        found by the programs beside them (../share/sonarsim/presets)
+#   PREFIX/share/sonarsim/classes.json    the labels' class catalogue, found the same way
 #   PREFIX/share/sonarsim/examples/default/
 #   PREFIX/share/sonarsim/blender/sonar_sim.zip   records PREFIX/bin/sonar-render for the add-on
 #   PREFIX/lib/python3/dist-packages/sonarsim/   (import sonarsim: datasets, poses, sonar descriptions)
@@ -23,6 +24,7 @@ foreach(_program sonar-render sonar-register)
   endif()
 endforeach()
 install(DIRECTORY renderer/presets/ DESTINATION "${SONAR_DATA_DIR}/presets")
+install(FILES renderer/classes/sonar_classes.json DESTINATION "${SONAR_DATA_DIR}" RENAME classes.json)
 install(DIRECTORY examples/default DESTINATION "${SONAR_DATA_DIR}/examples" PATTERN "*.py" EXCLUDE)
 install(DIRECTORY textures python/sonarsim DESTINATION "${SONAR_PYTHON_DIR}"
         PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE)

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/data_path.h"
 #include "common/error.h"
 #include "common/input_file.h"
 #include "common/json_depth.h"
@@ -654,18 +655,11 @@ nlohmann::json to_json(const SonarDescription& d) {
 }
 
 std::string preset_directory() {
-  const char* env = std::getenv("SONAR_PRESET_DIR");
-  if (env && *env) return env;
 #ifdef SONAR_INSTALLED_PRESET_DIR
-  // An installed program: the presets installed beside it (any prefix).
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const std::filesystem::path installed = exe.parent_path() / SONAR_INSTALLED_PRESET_DIR;
-    if (std::filesystem::is_directory(installed, ec)) return installed.lexically_normal().string();
-  }
+  return data_path("SONAR_PRESET_DIR", SONAR_INSTALLED_PRESET_DIR, SONAR_PRESET_DIR);
+#else
+  return data_path("SONAR_PRESET_DIR", nullptr, SONAR_PRESET_DIR);
 #endif
-  return SONAR_PRESET_DIR;
 }
 
 std::vector<std::string> list_presets() {
