@@ -78,9 +78,28 @@ std::vector<int> scene_roots(const Context& ctx, const std::vector<int>& parent)
   return roots;
 }
 
+const char* value_type(const tinygltf::Value& v) {
+  if (v.IsBool()) return "a boolean";
+  if (v.IsNumber()) return "a number";
+  if (v.IsArray()) return "an array";
+  if (v.IsObject()) return "an object";
+  if (v.IsBinary()) return "binary data";
+  return "null";
+}
+
 }  // namespace
 
-std::vector<MeshInstance> mesh_instances(const Context& ctx) {
+std::string sonar_class_of(const Context& ctx, int node) {
+  const tinygltf::Value& extras = ctx.model.nodes[static_cast<std::size_t>(node)].extras;
+  if (!extras.IsObject() || !extras.Has("sonar_class")) return "";
+  const tinygltf::Value& v = extras.Get("sonar_class");
+  if (!v.IsString())
+    ctx.fail(element("nodes", node) + ".extras.sonar_class",
+             std::string("must be a string (a class name), got ") + value_type(v));
+  return v.Get<std::string>();
+}
+
+std::vector<MeshInstance> mesh_instances(const Context& ctx, std::vector<int>* labelled) {
   const tinygltf::Model& m = ctx.model;
   std::vector<int> parent(m.nodes.size(), -1);
   for (std::size_t i = 0; i < m.nodes.size(); ++i) {
@@ -95,22 +114,35 @@ std::vector<MeshInstance> mesh_instances(const Context& ctx) {
   // With one parent per node, the nodes reachable from roots form trees, so
   // the walk below terminates (a cycle has no root and is never reached).
   std::vector<MeshInstance> instances;
-  std::vector<std::pair<int, Imath::M44d>> stack;
-  std::vector<char> reached(m.nodes.size(), 0);
+  struct Pending {
+    int index;
+    Imath::M44d parent_to_world;
+    int labelled_node;  // the parent's
+  };
+  std::vector<Pending> stack;
+  std::vector<char> reached(m.nodes.size(), 0), classed(m.nodes.size(), 0);
   const std::vector<int> roots = scene_roots(ctx, parent);
-  for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.emplace_back(*it, kYUpToZUp);
+  for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, kYUpToZUp, -1});
   while (!stack.empty()) {
-    const auto [index, parent_to_world] = stack.back();
+    const Pending p = stack.back();
     stack.pop_back();
+    const int index = p.index;
     reached[static_cast<std::size_t>(index)] = 1;
     const tinygltf::Node& n = m.nodes[static_cast<std::size_t>(index)];
-    const Imath::M44d to_world = local_matrix(ctx, index) * parent_to_world;
+    const Imath::M44d to_world = local_matrix(ctx, index) * p.parent_to_world;
+    // A node's own class, else the one it inherits.
+    const bool own_class = !sonar_class_of(ctx, index).empty();
+    classed[static_cast<std::size_t>(index)] = own_class;
+    const int labelled_node = own_class ? index : p.labelled_node;
     if (n.mesh >= 0 || n.mesh < -1) {
       check_index(ctx, n.mesh, m.meshes, "meshes", element("nodes", index) + ".mesh");
-      instances.push_back(MeshInstance{index, to_world});
+      instances.push_back(MeshInstance{index, to_world, labelled_node});
     }
-    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.emplace_back(*c, to_world);
+    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) stack.push_back({*c, to_world, labelled_node});
   }
+  if (labelled)
+    for (std::size_t i = 0; i < classed.size(); ++i)
+      if (classed[i]) labelled->push_back(static_cast<int>(i));
   // Without scenes every node belongs to the scene: the ones no root reaches
   // are in a parent cycle.
   if (m.scenes.empty() && m.defaultScene < 0) {

@@ -32,7 +32,16 @@ SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside
   std::vector<std::vector<bool>> reported(model.meshes.size());
   for (std::size_t i = 0; i < model.meshes.size(); ++i) reported[i].resize(model.meshes[i].primitives.size());
 
-  const std::vector<gltf::MeshInstance> instances = gltf::mesh_instances(ctx);
+  std::vector<int> labelled_nodes;
+  const std::vector<gltf::MeshInstance> instances = gltf::mesh_instances(ctx, &labelled_nodes);
+  // The labelled objects, ids 1..K in node order.
+  std::vector<std::uint32_t> instance_of_node(model.nodes.size(), 0);
+  for (const int node : labelled_nodes) {
+    const tinygltf::Node& n = model.nodes[static_cast<std::size_t>(node)];
+    result.scene.labelled.push_back(
+        {node, n.name, gltf::sonar_class_of(ctx, node), gltf::element("nodes", node) + ".extras.sonar_class"});
+    instance_of_node[static_cast<std::size_t>(node)] = static_cast<std::uint32_t>(result.scene.labelled.size());
+  }
   std::uint64_t loaded_bytes = 0;
   for (const gltf::MeshInstance& instance : instances) {
     const int mesh = model.nodes[static_cast<std::size_t>(instance.node)].mesh;
@@ -56,6 +65,7 @@ SceneLoadResult load_gltf_scene(const std::string& path, bool allow_uris_outside
         reported[mesh][j] = true;
       }
       Mesh m = gltf::build_mesh(ctx, instance, static_cast<int>(j), materials);
+      if (instance.labelled_node >= 0) m.instance = instance_of_node[static_cast<std::size_t>(instance.labelled_node)];
       loaded_bytes += mesh_bytes(m);
       if (memory_limit > 0 && loaded_bytes > memory_limit)
         ctx.fail(gltf::element("nodes", instance.node),

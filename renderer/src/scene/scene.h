@@ -63,6 +63,19 @@ struct Mesh {
   // -1 for meshes that no node placed (scenes built in code).
   int node = -1;
   std::string node_name;
+  // The labelled object it belongs to: 1 + its index in Scene::labelled, 0
+  // for background (no class on its node or the node's ancestors).
+  std::uint32_t instance = 0;
+};
+
+// An object that carries a class for the labels (--labels): a glTF node with
+// extras.sonar_class, together with its descendants that carry none of their
+// own (an object made of several meshes is one instance).
+struct LabelledObject {
+  int node = -1;
+  std::string name;         // the node's
+  std::string class_name;   // extras.sonar_class, as written
+  std::string where;        // for messages: "nodes[3].extras.sonar_class"
 };
 
 // The id the layers give hits on `mesh` (surface_id): 1 + its glTF node
@@ -77,6 +90,7 @@ struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Material> materials;
   std::vector<Texture> textures;
+  std::vector<LabelledObject> labelled;  // in glTF node order (ids 1..K)
 };
 
 }  // namespace sonar
