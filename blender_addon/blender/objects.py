@@ -28,7 +28,7 @@ from .export import BACKGROUND, CLASS_KEY
 # 8 segments or more around (core.objects.mesh.MIN_SEGMENTS): 45 degrees from facet to facet at most.
 SMOOTH_ANGLE = math.radians(50.0)
 # Kinds whose flat faces meet at less than that: the concrete block's 45-degree chamfers stay sharp.
-SMOOTH_ANGLES = {"concrete_block": math.radians(30.0)}
+SMOOTH_ANGLES = {"concrete_block": math.radians(30.0), "rock": math.radians(25.0)}
 KIND_CLASS = "KIND"                # the operator's class choice: the kind's own class
 
 CLASS_NAMES = catalogue.class_names()  # read once: Blender keeps pointers to the enum's strings

@@ -10,11 +10,13 @@ import pathlib
 import random
 import sys
 import unittest
+from unittest import mock
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
 from blender_addon.core import objects  # noqa: E402
+from blender_addon.core.objects import misc  # noqa: E402
 from blender_addon.core.objects import CHORD_M, bounds, check_closed, generate, part_volume, signed_volume  # noqa: E402
 
 
@@ -253,7 +255,57 @@ class ChainRockBlockTest(unittest.TestCase):
         base = extent(generate("rock", roughness=0.0))
         axes = (0.8 * 1.2, 0.8, 0.8 * 0.7)
         for e, e0, ax in zip(extent(c), base, axes):
-            self.assertTrue((1 - 0.15) * e0 <= e <= (1 + 0.15) * ax, (e, e0, ax))
+            self.assertTrue((1 - 0.35) * e0 <= e <= (1 + 0.35) * ax, (e, e0, ax))
+
+    def test_rock_is_star_shaped_within_the_roughness(self):
+        # The generator's own frame (centred on the origin): vertex i is s_i times the ellipsoid's point of
+        # the unit icosphere's vertex i, with 1 - rho <= s_i <= 1 + rho, so the surface is star-shaped.
+        for params in ({}, {"roughness": 0.5, "facets": 40, "flatness": 0.4, "elongation": 1.6}):
+            values = objects.resolve_params("rock", params)
+            mesh = objects.KINDS["rock"].build(dict(values), 7)
+            rho, ry = values["roughness"], values["diameter"] / 2
+            axes = (ry * values["elongation"], ry, ry * values["flatness"])
+            level = 4
+            self.assertEqual(len(mesh.faces), 20 * 4 ** level)
+            dirs, _ = misc.icosphere(level)
+            for v, d in zip(mesh.vertices, dirs):
+                u = [v[k] / axes[k] for k in range(3)]
+                s = math.sqrt(sum(c * c for c in u))
+                self.assertTrue(1 - rho - 1e-12 <= s <= 1 + rho + 1e-12, (params, s))
+                for k in range(3):
+                    self.assertAlmostEqual(u[k] / s, d[k], places=12)
+
+    def test_rock_rests_on_a_flat_face(self):
+        # Without lumps and grain the rock is the unit ball cut by its facet planes, scaled: the first plane,
+        # -z at depth 0.85 rho, is its bottom face -- at least the vertices within the cap of the other
+        # planes' shallowest reach lie on it, exactly, and nothing is lower.
+        rho = 0.35
+        with mock.patch.object(misc, "ROCK_LUMPS", 0.0), mock.patch.object(misc, "ROCK_GRAIN", 0.0):
+            mesh = objects.KINDS["rock"].build(objects.resolve_params("rock", {}), 0)
+        az = 0.4 * 0.7
+        bottom = -(1 - 0.85 * rho) * az
+        zs = [v[2] for v in mesh.vertices]
+        self.assertGreaterEqual(min(zs), bottom - 1e-12)
+        on = sum(1 for z in zs if abs(z - bottom) < 1e-12)
+        # Vertices of the icosphere's cap below the plane: their share of the sphere is 0.85 rho / 2.
+        cap = sum(1 for d in misc.icosphere(4)[0] if -d[2] > 1 - 0.85 * rho)
+        self.assertAlmostEqual(cap / len(mesh.vertices), 0.85 * rho / 2, delta=0.01)
+        self.assertGreater(on, cap / 4)  # other facets cut into the cap's edge, not its middle
+        # The other planes: every cut vertex lies on a plane through the unit ball's interior, so it is
+        # strictly inside the ellipsoid, and the rock has flat faces: s < 1 at a share of its vertices.
+        inside = [sum((v[k] / a) ** 2 for k, a in enumerate((0.4 * 1.2, 0.4, az))) for v in mesh.vertices]
+        self.assertTrue(all(r <= 1 + 1e-12 for r in inside))
+        self.assertGreater(sum(1 for r in inside if r < 1 - 1e-9) / len(inside), 0.5)
+
+    def test_rock_level(self):
+        # Level 4 (edges about 1.1 r / 16) up to the radius where the chord rule's edge sqrt(8 c r) is shorter:
+        # 1.1 r / 16 = sqrt(8 c r) at r = 8 c (16 / 1.1)^2 = 4.23 m; level 5 up to 4 times that.
+        self.assertEqual(misc.rock_level(0.01), 4)
+        self.assertEqual(misc.rock_level(4.2), 4)
+        self.assertEqual(misc.rock_level(4.3), 5)
+        self.assertEqual(misc.rock_level(16.9), 5)
+        self.assertEqual(misc.rock_level(17.0), 6)
+        self.assertEqual(generate("rock", diameter=10.0, elongation=1.0).params["subdivisions"], 5)  # r = 5 m
 
     def test_block_volume_and_box(self):
         m = generate("concrete_block", bevel=0.0)

@@ -274,16 +274,19 @@ KINDS = {k.name: k for k in [
         }, 0.9, assemblies.anchor, None, burial_range=(0.0, 0.4), tilt_max=0.05,
         source="steel / cast iron"),
     ObjectKind(
-        "rock", "Rock", "A boulder: an icosphere with seeded smooth radial displacement, flattened and "
-        "elongated.",
+        "rock", "Rock", "A boulder: an icosphere displaced by seeded lumps, flat fracture faces meeting in "
+        "ridges and a ridged grain, flattened and elongated, resting on a face.",
         {
-            # A boulder of 0.8 m, somewhat flattened (height 0.7 of its width) as boulders lie.
+            # A boulder of 0.8 m, somewhat flattened (height 0.7 of its width) as boulders lie; a broken,
+            # weathered block: some eighteen fracture faces, cut a tenth to three tenths of its radius deep.
             "diameter": _f(0.8, 0.02, 10.0, (0.3, 1.5), "width across y before displacement"),
             "flatness": _f(0.7, 0.1, 1.0, (0.4, 1.0), "height / width"),
             "elongation": _f(1.2, 1.0, 4.0, (1.0, 1.6), "length (x) / width (y)"),
-            "roughness": _f(0.15, 0.0, 0.4, (0.05, 0.3), "displacement amplitude, a share of the radius"),
+            "roughness": _f(0.35, 0.0, 0.5, (0.2, 0.45), "displacement amplitude, a share of the radius"),
+            "facets": _i(18, 0, 40, (8, 24), "flat fracture faces (the first one underneath); 0: none"),
             "subdivisions": Param(0, 1, 6, None, "int",
-                                  "icosphere subdivisions; 0: the fewest with a chord error below 2.5 mm",
+                                  "icosphere subdivisions; 0: 4 (resolves the grain), more if the 2.5 mm chord "
+                                  "rule asks",
                                   auto_zero=True),
         }, 0.6, misc.rock, None, burial_range=(0.0, 0.4), tilt_max=0.3,
         source="granite/basalt has a high impedance, but a rough weathered face scatters less back"),

@@ -84,36 +84,80 @@ def icosphere(level):
 
 
 def rock_level(radius):
-    """The fewest icosphere subdivisions whose edges (about 1.1 r / 2**level) keep the chord error below CHORD_M."""
+    """Icosphere subdivisions of a rock of `radius`: at least ROCK_MIN_LEVEL, whose edges (about 1.1 r / 16)
+    put four or more along the grain's shortest waves and draw the facets' ridges; more where the chord
+    rule (edges below sqrt(8 CHORD_M r)) asks for them, on rocks over about 4 m."""
     edge = math.sqrt(8.0 * CHORD_M * radius)
-    level = 1
+    level = ROCK_MIN_LEVEL
     while level < 6 and 1.1 * radius / 2 ** level > edge:
         level += 1
     return level
 
 
+# The rock's displacement, as shares of `roughness` (rho): lumps up to ROCK_LUMPS rho out or in, facets
+# cut ROCK_CUT[0] rho to ROCK_CUT[1] rho deep into the sphere, and a ridged grain of ROCK_GRAIN rho on top:
+# the radius stays within 1 +- rho of the ellipsoid's (ROCK_CUT[1] + ROCK_GRAIN = 1, ROCK_LUMPS + ROCK_GRAIN < 1).
+ROCK_LUMPS, ROCK_CUT, ROCK_GRAIN = 0.5, (0.3, 0.85), 0.15
+ROCK_MIN_LEVEL = 4
+ROCK_WAVES = 6  # plane waves an octave
+
+
+def _waves(rng, octaves, base):
+    """Plane waves (direction, angular frequency, phase, amplitude) of `octaves` octaves from `base`."""
+    out = []
+    for o in range(octaves):
+        for _ in range(ROCK_WAVES):
+            out.append((_unit(rng), base * 2 ** o * rng.uniform(0.8, 1.25), rng.uniform(0.0, 2.0 * math.pi),
+                        0.5 ** o))
+    return out
+
+
+def _unit(rng):
+    z = rng.uniform(-1.0, 1.0)
+    a = rng.uniform(0.0, 2.0 * math.pi)
+    w = math.sqrt(1.0 - z * z)
+    return (w * math.cos(a), w * math.sin(a), z)
+
+
 def rock(values, seed):
+    """A seeded boulder on the unit sphere, then scaled to the ellipsoid (elongation, flatness).
+
+    Radius s(p) of direction p (|p| = 1), rho = roughness:
+      lumps    c(p) = 1 + 0.5 rho L(p), L in [-1, 1]: two octaves of plane waves (smooth, large);
+      facets   s0(p) = min(c(p), min_i h_i / (n_i . p) over n_i . p > 0): planes cut flat fracture faces
+               into the lumps, meeting in ridges; 1 - h_i in [0.3 rho, 0.85 rho]; n_0 = -z, cut the deepest:
+               the face it rests on;
+      grain    s(p) = s0(p) + 0.15 rho G(p), G in [-1, 1]: three octaves of ridged waves (1 - 2|sin|),
+               the creases of a weathered face.
+    So 1 - rho <= s <= 1 + rho. Every vertex moves along its own direction, so the surface stays star-shaped
+    about the centre: closed and outward for any parameters.
+    """
     ry = values["diameter"] / 2.0
     axes = (ry * values["elongation"], ry, ry * values["flatness"])
     level = values["subdivisions"] or rock_level(max(axes))
     values["subdivisions"] = level
+    rho = values["roughness"]
     rng = random.Random(seed)
-    # Smooth radial noise: a sum of 8 plane waves over the unit sphere, wavelengths 1/2 to 1/5 of the
-    # circumference, normalised so that the displacement stays within +-roughness of the radius.
-    waves = []
-    for k in range(8):
-        z = rng.uniform(-1.0, 1.0)
-        a = rng.uniform(0.0, 2.0 * math.pi)
-        w = math.sqrt(1.0 - z * z)
-        waves.append(((w * math.cos(a), w * math.sin(a), z), rng.uniform(2.0, 5.0), rng.uniform(0.0, 2.0 * math.pi),
-                      rng.uniform(0.3, 1.0) / (k + 1)))
-    norm = sum(amp for *_, amp in waves)
+    lumps = _waves(rng, 2, 1.5)
+    grain = _waves(rng, 3, 5.0)
+    planes = [((0.0, 0.0, -1.0), 1.0 - ROCK_CUT[1] * rho)]  # the face it rests on
+    planes += [(_unit(rng), 1.0 - rho * rng.uniform(*ROCK_CUT)) for _ in range(values["facets"] - 1)]
+    lump_norm = sum(w[3] for w in lumps)
+    grain_norm = sum(w[3] for w in grain)
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
     verts, faces = icosphere(level)
     out = []
     for p in verts:
-        f = sum(amp * math.sin(freq * (n[0] * p[0] + n[1] * p[1] + n[2] * p[2]) + phase)
-                for n, freq, phase, amp in waves) / norm
-        s = 1.0 + values["roughness"] * f
+        s = 1.0 + ROCK_LUMPS * rho * sum(a * math.sin(f * dot(n, p) + ph) for n, f, ph, a in lumps) / lump_norm
+        for n, h in planes[:values["facets"]]:
+            c = dot(n, p)
+            if c * s > h:
+                s = h / c
+        g = sum(a * (1.0 - 2.0 * abs(math.sin(f * dot(n, p) + ph))) for n, f, ph, a in grain) / grain_norm
+        s += ROCK_GRAIN * rho * g
         out.append(tuple(s * axes[k] * p[k] for k in range(3)))
     b = Builder()
     b.begin("rock")
