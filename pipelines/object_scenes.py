@@ -12,9 +12,15 @@ yaw, tilt and burial (sample_placement) and a reflectivity drawn around its kind
 a disc round the origin; and F sonar poses, each aimed at one of the objects (in turn) from a random
 aspect (the compass direction it is seen from), a slant range within the sonar's range window and a
 depression below the horizontal, with the object put off the fan's centre by a random share of the fan's
-half apertures. Every object whose centre lies inside the fan (range window, azimuth and elevation
-apertures) is listed for that frame: in_view. The same seed gives the same plan, and scene i of a plan
-is the same whatever the number of scenes.
+half apertures. A pose aims at a point of the object's surface, never at empty space (a wreck's or a
+pipe's bounding box centre is inside its hollow): the first point of its mesh above the seabed that the
+line of sight through the centre of its bounding box (the part above the seabed) meets, coming from the
+sonar's side (aim "hit"); when that line meets none of it (it passes over a tyre's near side, through
+its hole, to the seabed; between a chain's links), the mesh's vertex above the seabed nearest the line
+(aim "vertex"). Every object whose aim point (the pose's for the object aimed at; for the others their
+surface point, the vertex above the seabed nearest their box centre) lies inside the fan (range window,
+azimuth and elevation apertures) is listed for that frame: in_view. The same seed gives the same plan,
+and scene i of a plan is the same whatever the number of scenes.
 """
 import argparse
 import hashlib
@@ -24,13 +30,15 @@ import pathlib
 import random
 import sys
 
+import numpy as np
+
 if not __package__:  # run as a file, not with -m: the checkout's packages (pipelines/__init__.py)
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from pipelines.paper_datasets import SEABED_TEXTURES
 from blender_addon.core import objects as library
 
-PLAN_VERSION = 1
+PLAN_VERSION = 2  # 2: poses aim at a point of the object's surface ("aim"), objects carry "surface_offset"
 GENERATED_SEABEDS = ("gaussian", "perlin_low", "perlin_high")
 SEABED_SIZE_M = 20.0          # square; the sonar stays within 7.5 m of the origin, its fan within 5 m of it
 CLUSTER_RADIUS_M = 2.5        # object centres within this disc round the origin
@@ -103,58 +111,133 @@ def available_kinds(kinds=None):
 
 
 def _object(rng, kind, index):
-    """An object of `kind`: parameters, placement and reflectivity drawn, its mesh made to find its extent."""
+    """An object of `kind`: parameters, placement and reflectivity drawn, its mesh made to find its extent;
+    returns (the plan's entry, (its triangles, T x 3 x 3, and vertices, V x 3, above the seabed, about its
+    base centre))."""
     params = library.sample_params(kind, rng)
     seed = rng.randrange(NOISE_SEED_MAX + 1)
     placed = library.sample_placement(kind, rng)
     reflectivity = min(1.0, library.KINDS[kind].reflectivity * rng.uniform(*REFLECTIVITY_SCALE))
     mesh = library.place(library.generate(kind, seed, **params), placed["burial"], placed["tilt"], placed["yaw"])
     (x0, y0, z0), (x1, y1, z1) = library.bounds(mesh)
+    triangles = _triangles_above_seabed(mesh)
+    up = sorted({i for f in mesh.faces for i in f if mesh.vertices[i][2] >= 0.0})
+    lo = [min(mesh.vertices[i][k] for i in up) for k in range(3)]
+    hi = [max(mesh.vertices[i][k] for i in up) for k in range(3)]
+    centre = [(lo[k] + hi[k]) / 2 for k in range(3)]
+    surface = min(up, key=lambda i: (sum((mesh.vertices[i][k] - centre[k]) ** 2 for k in range(3)), i))
     return {"name": f"{kind}_{index + 1}", "kind": kind, "class": library.KINDS[kind].name, "seed": seed,
             "params": params, "burial": placed["burial"], "tilt": list(placed["tilt"]), "yaw": placed["yaw"],
             "reflectivity": reflectivity,
             # In the object's frame turned and set on the seabed (x, y about its base centre): its footprint
-            # circle's radius and the centre of its part above the seabed, for aiming.
+            # circle's radius, the centre of the bounding box of its part above the seabed (lines of sight
+            # pass through it) and the vertex above the seabed nearest that centre (its surface point).
             "radius_m": math.hypot(max(-x0, x1), max(-y0, y1)),
-            "centre_offset": [(x0 + x1) / 2, (y0 + y1) / 2, max(0.0, z1) / 2],
-            "top_m": z1, "triangles": library.triangle_count(mesh)}
+            "centre_offset": centre, "surface_offset": list(mesh.vertices[surface]),
+            "top_m": z1, "triangles": library.triangle_count(mesh)}, (triangles, np.array(
+                [mesh.vertices[i] for i in up], dtype=float).reshape(-1, 3))
+
+
+def _triangles_above_seabed(mesh):
+    """The mesh's faces as triangles (fans of its quads), those with a corner at z >= 0: T x 3 x 3."""
+    v = mesh.vertices
+    tris = [(v[f[0]], v[f[j]], v[f[j + 1]]) for f in mesh.faces for j in range(1, len(f) - 1)]
+    return np.array([t for t in tris if max(p[2] for p in t) >= 0.0], dtype=float).reshape(-1, 3, 3)
+
+
+def first_hit(triangles, origin, direction):
+    """The first point, from `origin` along `direction`, where the ray meets one of `triangles` (T x 3 x 3)
+    at z >= 0, or None (Moller-Trumbore, written with elementwise products only: the same bits on every
+    machine)."""
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    e1, e2 = b - a, c - a
+    d = [float(x) for x in direction]
+
+    def dot(u, w):
+        return u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1] + u[:, 2] * w[:, 2]
+
+    def cross(u, w):
+        return np.stack([u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1], u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2],
+                         u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]], axis=1)
+
+    p = np.stack([d[1] * e2[:, 2] - d[2] * e2[:, 1], d[2] * e2[:, 0] - d[0] * e2[:, 2],
+                  d[0] * e2[:, 1] - d[1] * e2[:, 0]], axis=1)
+    det = dot(e1, p)
+    ok = np.abs(det) > 1e-15
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = np.asarray(origin, dtype=float)[None, :] - a
+    q = cross(s, e1)
+    u = dot(s, p) * inv
+    v = (d[0] * q[:, 0] + d[1] * q[:, 1] + d[2] * q[:, 2]) * inv
+    t = dot(e2, q) * inv
+    z = origin[2] + t * d[2]
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (z >= 0)
+    if not hit.any():
+        return None
+    i = int(np.flatnonzero(hit)[np.argmin(t[hit])])
+    return [float(origin[k] + t[i] * d[k]) for k in range(3)]
 
 
 def _scatter(rng, objects):
     """Locations (x, y) on the cluster disc, footprints OBJECT_GAP_M apart; objects that find no room are
-    dropped (the first always stays, at the origin if need be)."""
-    kept = []
-    for obj in objects:
+    dropped (the first always stays, at the origin if need be). objects: (entry, (triangles, vertices))
+    pairs; returns the kept ones' entries and their triangles and vertices moved to their locations."""
+    kept, meshes = [], []
+    for obj, (triangles, vertices) in objects:
         for _ in range(PLACE_TRIES):
             a, d = rng.uniform(-math.pi, math.pi), CLUSTER_RADIUS_M * math.sqrt(rng.random())
             x, y = d * math.cos(a), d * math.sin(a)
-            if all(math.hypot(x - o["location"][0], y - o["location"][1]) >= obj["radius_m"] + o["radius_m"] + OBJECT_GAP_M
-                   for o in kept):
+            if all(math.hypot(x - o["location"][0], y - o["location"][1])
+                   >= obj["radius_m"] + o["radius_m"] + OBJECT_GAP_M for o in kept):
                 obj["location"] = [x, y, 0.0]
-                kept.append(obj)
                 break
         else:
-            if not kept:
-                obj["location"] = [0.0, 0.0, 0.0]
-                kept.append(obj)
-    return kept
+            if kept:
+                continue
+            obj["location"] = [0.0, 0.0, 0.0]
+        kept.append(obj)
+        at = np.asarray(obj["location"], dtype=float)
+        meshes.append((triangles + at, vertices + at))
+    return kept, meshes
 
 
-def aim_point(obj):
+def surface_point(obj):
+    """The object's vertex above the seabed nearest the centre of its bounding box, in the world."""
+    return [obj["location"][i] + obj["surface_offset"][i] for i in range(3)]
+
+
+def box_centre(obj):
     return [obj["location"][i] + obj["centre_offset"][i] for i in range(3)]
 
 
-def _pose(rng, sonar, objects, target, range_share=RANGE_SHARE, depression_deg=DEPRESSION_DEG):
-    """A sonar pose aimed at objects[target]: (location, rotation, aspect, range, depression), or None."""
+def aim_point(obj, mesh, direction):
+    """(point, "hit"): where a line of sight along the unit `direction` through the object's box centre first
+    meets its surface above the seabed, coming from far on the sonar's side; else (point, "vertex"): the
+    object's vertex above the seabed nearest that line (the first in the mesh's order of the nearest)."""
+    triangles, vertices = mesh
+    centre = box_centre(obj)
+    reach = 2.0 * (obj["radius_m"] + obj["top_m"]) + 1.0  # from outside the object
+    hit = first_hit(triangles, [centre[k] - reach * direction[k] for k in range(3)], direction)
+    if hit is not None:
+        return hit, "hit"
+    w = vertices - np.asarray(centre, dtype=float)
+    along = w[:, 0] * direction[0] + w[:, 1] * direction[1] + w[:, 2] * direction[2]
+    off = w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1] + w[:, 2] * w[:, 2] - along * along
+    return [float(c) for c in vertices[int(np.argmin(off))]], "vertex"
+
+
+def _pose(rng, sonar, objects, meshes, target, range_share=RANGE_SHARE, depression_deg=DEPRESSION_DEG):
+    """A sonar pose aimed at objects[target]: (location, rotation, aspect, range, depression, aim point, how it
+    was found), or None."""
     lo, hi = sonar["range_min_m"], sonar["range_max_m"]
     half_az, half_el = (math.radians(sonar[k]) / 2 for k in ("azimuth_aperture_deg", "elevation_aperture_deg"))
-    point = aim_point(objects[target])
     for _ in range(POSE_TRIES):
         aspect = rng.uniform(-math.pi, math.pi)      # compass direction from the object to the sonar
         slant = lo + (hi - lo) * rng.uniform(*range_share)
         depression = math.radians(rng.uniform(*depression_deg))
         look = aspect + math.pi
         d = boresight(depression, look)
+        point, how = aim_point(objects[target], meshes[target], d)
         location = [point[i] - slant * d[i] for i in range(3)]
         if location[2] < MIN_ALTITUDE_M:
             continue
@@ -168,7 +251,7 @@ def _pose(rng, sonar, objects, target, range_share=RANGE_SHARE, depression_deg=D
         rotation = [0.0, pitch, math.atan2(math.sin(yaw), math.cos(yaw))]
         if not inside_fan(sonar, polar(sonar, location, rotation, point)):
             continue
-        return location, rotation, aspect, slant, depression
+        return location, rotation, aspect, slant, depression, point, how
     return None
 
 
@@ -182,7 +265,7 @@ def plan_scene(seed, index, sonar, max_objects, frames, seabeds=SEABED_TEXTURES,
         seabed.update(mean=rng.uniform(0.35, 0.6), std=rng.uniform(0.1, 0.25),
                       relief_m=rng.uniform(0.002, 0.01) if rng.random() < 0.5 else 0.0)
     count = rng.randint(1, max_objects)
-    objects = _scatter(rng, [_object(rng, rng.choice(kinds), i) for i in range(count)])
+    objects, meshes = _scatter(rng, [_object(rng, rng.choice(kinds), i) for i in range(count)])
     for i, obj in enumerate(objects):
         obj["name"] = f"{obj['kind']}_{i + 1}"
     order = list(range(len(objects)))
@@ -192,16 +275,17 @@ def plan_scene(seed, index, sonar, max_objects, frames, seabeds=SEABED_TEXTURES,
         # The objects in turn; one that no pose sees (a wreck larger than the range window, hemmed in by
         # others) is looked at from higher up and farther, else the next one is.
         for target in order[f % len(order):] + order[:f % len(order)]:
-            found = _pose(rng, sonar, objects, target) or _pose(rng, sonar, objects, target, *STEEP)
+            found = (_pose(rng, sonar, objects, meshes, target)
+                     or _pose(rng, sonar, objects, meshes, target, *STEEP))
             if found is not None:
                 break
         else:
             raise ValueError(f"{scene_name(index)}: no pose sees any of its objects ({POSE_TRIES} tries each)")
-        location, rotation, aspect, slant, depression = found
+        location, rotation, aspect, slant, depression, point, how = found
         in_view = [i for i, o in enumerate(objects)
-                   if inside_fan(sonar, polar(sonar, location, rotation, aim_point(o)))]
+                   if inside_fan(sonar, polar(sonar, location, rotation, point if i == target else surface_point(o)))]
         poses.append({"frame": f + 1, "location": location, "rotation": rotation, "target": target,
-                      "aspect_deg": math.degrees(aspect), "range_m": slant,
+                      "aim": point, "aim_on": how, "aspect_deg": math.degrees(aspect), "range_m": slant,
                       "depression_deg": math.degrees(depression), "in_view": in_view})
     return {"name": scene_name(index), "index": index, "noise_seed": derived_seed("objects-noise", seed, index),
             "seabed": seabed, "objects": objects, "poses": poses}

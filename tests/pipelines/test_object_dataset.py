@@ -1,6 +1,7 @@
 """make_object_dataset.py's Blender-free parts: the plan (same seed, same scenes; every pose sees its object
-inside the fan, from within the range window; the sonar clear of the objects), the split by scene, and the
-card's counts and the splits' COCO files on hand-made label files."""
+inside the fan, from within the range window, aimed at a point of the object's surface that nothing of the
+object hides from the sonar; the sonar clear of the objects), the split by scene, and the card's counts and
+the splits' COCO files on hand-made label files."""
 import json
 import math
 import pathlib
@@ -15,6 +16,7 @@ sys.path.insert(0, str(REPO))
 
 from pipelines import make_object_dataset as mod  # noqa: E402
 from pipelines import object_scenes  # noqa: E402
+from blender_addon.core import objects as library  # noqa: E402
 import sonarsim  # noqa: E402
 
 SONAR = sonarsim.presets.load_preset("didson300")
@@ -35,6 +37,43 @@ def seen_from(pose, point):
     return rng, math.atan2(d[1], d[0]), math.asin(d[2] / rng)
 
 
+def world_mesh(obj):
+    """The object's mesh as Blender builds it from the plan (library.place, then its location): vertices V x 3,
+    triangles T x 3 x 3 (its quads split in two)."""
+    mesh = library.place(library.generate(obj["kind"], obj["seed"], **obj["params"]), obj["burial"],
+                         tuple(obj["tilt"]), obj["yaw"])
+    v = np.asarray(mesh.vertices) + np.asarray(obj["location"])
+    tris = [(f[0], f[j], f[j + 1]) for f in mesh.faces for j in range(1, len(f) - 1)]
+    return v, v[np.asarray(tris)]
+
+
+def distance_to_mesh(point, triangles):
+    """The distance from a point to the nearest triangle's plane, among the triangles whose projection of the
+    point has barycentric coordinates >= -1e-9 (inf when there is none)."""
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    n = np.cross(b - a, c - a)
+    area2 = np.linalg.norm(n, axis=1)
+    keep = area2 > 1e-15
+    a, b, c, n, area2 = a[keep], b[keep], c[keep], n[keep] / area2[keep, None], area2[keep]
+    p = np.asarray(point, dtype=float)
+    q = p - ((p - a) * n).sum(axis=1)[:, None] * n  # the projection on each plane
+    bary = [(np.cross(y - q, z - q) * n).sum(axis=1) / area2 for y, z in ((b, c), (c, a), (a, b))]
+    inside = (bary[0] >= -1e-9) & (bary[1] >= -1e-9) & (bary[2] >= -1e-9)
+    return float(np.abs(((p - a) * n).sum(axis=1))[inside].min()) if inside.any() else math.inf
+
+
+def crossings(p, q, triangles):
+    """How many triangles the segment p-q passes through (the signs of four tetrahedra's volumes)."""
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+
+    def vol(w, x, y, z):
+        return (np.cross(x - w, y - w) * (z - w)).sum(axis=-1)
+    p, q = np.broadcast_to(p, a.shape), np.broadcast_to(q, a.shape)
+    sides = np.sign(vol(a, b, c, p)) != np.sign(vol(a, b, c, q))
+    s1, s2, s3 = np.sign(vol(p, q, a, b)), np.sign(vol(p, q, b, c)), np.sign(vol(p, q, c, a))
+    return int((sides & (s1 == s2) & (s2 == s3) & (s1 != 0)).sum())
+
+
 class PlanTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -50,17 +89,44 @@ class PlanTest(unittest.TestCase):
         for scene in self.scenes:
             for pose in scene["poses"]:
                 target = scene["objects"][pose["target"]]
-                rng, az, el = seen_from(pose, object_scenes.aim_point(target))
+                rng, az, el = seen_from(pose, pose["aim"])
                 self.assertAlmostEqual(rng, pose["range_m"], places=9)
                 self.assertLessEqual(rng, 5.0)
                 self.assertGreaterEqual(rng, 0.0)
                 self.assertLessEqual(abs(az), half_az)
                 self.assertLessEqual(abs(el), half_el)
-                # in_view: exactly the objects whose aim point is inside the whole fan
+                # in_view: exactly the objects whose aim point (the others': their surface point) is in the fan
                 inside = [i for i, o in enumerate(scene["objects"])
                           if (lambda p: 0 <= p[0] <= 5 and abs(p[1]) <= half_az and abs(p[2]) <= half_el)(
-                              seen_from(pose, object_scenes.aim_point(o)))]
+                              seen_from(pose, pose["aim"] if i == pose["target"] else object_scenes.surface_point(o)))]
                 self.assertEqual(pose["in_view"], inside)
+
+    def test_every_pose_aims_at_the_surface_of_its_object(self):
+        hows = set()
+        for scene in self.scenes:
+            meshes = [world_mesh(o) for o in scene["objects"]]
+            for o, (vertices, _) in zip(scene["objects"], meshes):  # the surface point is one of its vertices
+                self.assertIn(tuple(object_scenes.surface_point(o)), {tuple(v) for v in vertices}, o["name"])
+            for pose in scene["poses"]:
+                vertices, triangles = meshes[pose["target"]]
+                aim = np.asarray(pose["aim"])
+                where = (scene["name"], pose["frame"], scene["objects"][pose["target"]]["kind"])
+                self.assertGreaterEqual(aim[2], -1e-12, where)  # above the seabed
+                self.assertLess(distance_to_mesh(aim, triangles), 1e-9, where)
+                hows.add(pose["aim_on"])
+                if pose["aim_on"] == "hit":
+                    # the first of the object's surface on the sonar's line of sight: nothing of it nearer
+                    location = np.asarray(pose["location"])
+                    short = aim - (aim - location) / np.linalg.norm(aim - location) * 1e-6
+                    self.assertEqual(crossings(location, short, triangles), 0, where)
+                    # and on the line from the sonar through the centre of the object's box
+                    centre = np.asarray(object_scenes.box_centre(scene["objects"][pose["target"]]))
+                    u, w = aim - location, centre - location
+                    self.assertLess(np.linalg.norm(np.cross(u, w)) / np.linalg.norm(u), 1e-9, where)
+                else:
+                    self.assertEqual(pose["aim_on"], "vertex")
+                    self.assertIn(tuple(aim), {tuple(v) for v in vertices}, where)
+        self.assertEqual(hows, {"hit", "vertex"})  # the scenes have both
 
     def test_range_depression_and_clearance(self):
         for scene in self.scenes:
