@@ -43,7 +43,7 @@ COLOURS = {  # Workbench object colours (linear), by material: steel, iron, wood
     "wreck": (0.28, 0.20, 0.14), "tyre": (0.05, 0.05, 0.05), "bottle": (0.05, 0.25, 0.08),
     "chain": (0.22, 0.23, 0.25), "pipe": (0.35, 0.40, 0.45), "anchor": (0.20, 0.20, 0.22),
     "rock": (0.30, 0.28, 0.25), "concrete_block": (0.50, 0.50, 0.48), "mine_cylinder": (0.14, 0.18, 0.10),
-    "mine_sphere": (0.15, 0.16, 0.18),
+    "mine_sphere": (0.15, 0.16, 0.18), "box": (0.22, 0.26, 0.15),
 }
 
 

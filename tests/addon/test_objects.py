@@ -321,6 +321,16 @@ class ChainRockBlockTest(unittest.TestCase):
         self.assertEqual(tuple(round(e, 12) for e in extent(m)), (w, d, h))
         self.assertEqual(m.triangle_count, 6 * 2 + 12 * 2 + 8)
 
+    def test_box_is_the_cuboid_of_its_sides(self):
+        for w, d, h in ((0.6, 0.4, 0.4), (1.5, 0.15, 0.1), (0.02, 20.0, 3.0)):
+            m = generate("box", width=w, depth=d, height=h)
+            self.assertAlmostEqual(signed_volume(m), w * d * h, places=12)
+            self.assertEqual(bounds(m), ((-w / 2, -d / 2, 0.0), (w / 2, d / 2, h)))
+            self.assertEqual(sorted(m.vertices), sorted((sx * w / 2, sy * d / 2, z) for sx in (-1, 1)
+                                                        for sy in (-1, 1) for z in (0.0, h)))
+            self.assertEqual((len(m.faces), m.triangle_count), (6, 12))
+        self.assertEqual(objects.KINDS["box"].reflectivity, 0.9)  # api.add_box's default
+
 
 def _normal(vs, f):
     a, b, c = vs[f[0]], vs[f[1]], vs[f[2]]

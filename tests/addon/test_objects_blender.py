@@ -247,6 +247,15 @@ class ClassPropertyTest(unittest.TestCase):
             api.set_class(empty, "barrel")
         bpy.data.objects.remove(empty)
 
+    def test_the_box_kind_is_add_boxs_cuboid(self):
+        size = (0.7, 0.45, 0.3)
+        box = api.add_box(bpy.context.collection, "Cuboid", size, (0, 0, 0))
+        kind = api.add_object(bpy.context.collection, "box", width=size[0], depth=size[1], height=size[2])
+        corners = [sorted(tuple(round(c, 6) for c in v.co) for v in o.data.vertices) for o in (box, kind)]
+        self.assertEqual(corners[0], corners[1])
+        self.assertEqual((len(kind.data.polygons), kind["sonar_class"]), (6, "box"))
+        self.assertAlmostEqual(reflectivity(kind), reflectivity(box), places=6)
+
     def test_add_box_keeps_working_and_takes_a_class(self):
         plain = api.add_box(bpy.context.collection, "Plain", (0.5, 0.5, 0.025), (0, 0, 0), reflectivity=0.9)
         self.assertNotIn("sonar_class", plain)

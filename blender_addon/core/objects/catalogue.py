@@ -321,6 +321,16 @@ KINDS = {k.name: k for k in [
             "segments": _segments(),
         }, 0.9, lathed.mine_sphere, None, burial_range=(0.0, 0.5), tilt_max=0.3,
         source="steel casing"),
+    ObjectKind(
+        "box", "Box", "A plain box (a case, crate or container): a cuboid with sharp edges, as api.add_box "
+        "makes it.",
+        {
+            # A steel case of 0.6 x 0.4 x 0.4 m (tool chests, ammunition and cargo cases are 0.3-1.2 m long).
+            "width": _f(0.6, 0.02, 20.0, (0.25, 1.5), "size along x"),
+            "depth": _f(0.4, 0.02, 20.0, (0.15, 1.0), "size along y"),
+            "height": _f(0.4, 0.02, 20.0, (0.1, 0.8), "size along z"),
+        }, 0.9, misc.box, None, burial_range=(0.0, 0.4), tilt_max=0.15,
+        source="steel, as api.add_box's default (a wooden or plastic crate would be far lower)"),
 ]}
 
 

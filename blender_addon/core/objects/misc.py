@@ -1,4 +1,4 @@
-"""Chain, rock and concrete block."""
+"""Chain, rock, concrete block and box."""
 import math
 import random
 
@@ -167,6 +167,12 @@ def rock(values, seed):
         b.face(f)
     b.end()
     return b.mesh("rock", values)
+
+
+def box(values, seed):
+    b = Builder()
+    b.box((0.0, 0.0, values["height"] / 2.0), (values["width"], values["depth"], values["height"]), "box")
+    return b.mesh("box", values)
 
 
 def concrete_block(values, seed):
