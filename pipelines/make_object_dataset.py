@@ -278,9 +278,11 @@ def card_data(out, plan, command, renderer_version):
 
 def card_markdown(data):
     lines = [f"# Dataset card: {data['name']}", "",
-             f"Seeded random sonar scenes with objects of the add-on's library on the six seabeds, rendered with "
+             f"Seeded random sonar scenes with objects of the add-on's library on random seabeds, rendered with "
              f"`sonar-render --labels` ({data['renderer']}), made by `{data['generator']}` at project version "
              f"`{data['project_version']}`:", "", "    " + data["command"], "",
+             *([f"then rendered and finished with `{data['generator']} --out OUT --finish` (or "
+                "`pipelines/slurm_render.py --objects OUT`).", ""] if "--export-only" in data["command"] else []),
              f"- seed {data['seed']}: {data['scenes']} scenes of {data['frames_per_scene']} frames, 1 to "
              f"{data['max_objects_per_scene']} objects each; seabeds: {', '.join(data['seabeds'])}; object kinds: "
              f"{', '.join(data['kinds'])}",

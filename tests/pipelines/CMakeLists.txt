@@ -18,6 +18,11 @@ if(SONAR_BLENDER)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
     set_tests_properties(pipelines_fig4_run PROPERTIES LABELS "blender;pipelines" TIMEOUT 300
                          ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>;SONAR_BLENDER=${SONAR_BLENDER}")
+    # make_object_dataset.py end to end, twice: the same bytes; whole scenes per split; the card's counts the masks'.
+    add_test(NAME pipelines_object_dataset_run COMMAND ${SONAR_PYTHON} -m unittest -v test_object_dataset_run
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    set_tests_properties(pipelines_object_dataset_run PROPERTIES LABELS "blender;pipelines;end_to_end" TIMEOUT 300
+                         ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>;SONAR_BLENDER=${SONAR_BLENDER}")
   endif()
   if(TARGET sonar-render AND TARGET sonar-register)
     # The paper's reproduction in miniature: one dataset, 3 frames (the whole one is not a test: ~10 min).
@@ -35,6 +40,15 @@ foreach(_test noise_seed seabed_stats image_stats reproduce_paper object_dataset
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(pipelines_${_test} PROPERTIES LABELS "python;pipelines" TIMEOUT 120)
 endforeach()
+
+# The bundled labelled example (examples/objects) rendered with labels, without Blender: masks, labels files,
+# COCO files and the card agree, each frame's aimed object has pixels.
+if(TARGET sonar-render)
+  add_test(NAME pipelines_object_example COMMAND ${SONAR_PYTHON} -m unittest -v test_object_example
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(pipelines_object_example PROPERTIES LABELS "python;pipelines;labels" TIMEOUT 120
+                       ENVIRONMENT "SONAR_RENDER=$<TARGET_FILE:sonar-render>")
+endif()
 
 # slurm_render.py: its logic without a cluster, then a real one-node Slurm cluster started by the test
 # (needs root, slurm-wlm and munge: skipped otherwise, exit 77).
