@@ -24,8 +24,12 @@ sonar_stage(trajectory  DEPS sonar_common Imath::Imath libcsv::libcsv)
 sonar_stage(acquisition DEPS sonar_scene sonar_sonar sonar_trajectory embree TBB::tbb)
 target_compile_definitions(sonar_acquisition PUBLIC SONAR_EMBREE_MAJOR=${SONAR_EMBREE_MAJOR})
 sonar_stage(imaging     DEPS sonar_acquisition sonar_sonar)
+sonar_stage(labels      DEPS sonar_imaging nlohmann_json::nlohmann_json)
+target_compile_definitions(sonar_labels PRIVATE SONAR_CLASSES_FILE="${SONAR_CLASSES_FILE}"
+                                                SONAR_INSTALLED_CLASSES_FILE="${SONAR_INSTALLED_CLASSES_FILE}")
 sonar_stage(output      DEPS sonar_imaging PNG::PNG OpenImageIO::OpenImageIO OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
-sonar_stage(render      DEPS sonar_gltf sonar_trajectory sonar_acquisition sonar_imaging sonar_output TBB::tbb)
+sonar_stage(render      DEPS sonar_gltf sonar_trajectory sonar_acquisition sonar_imaging sonar_labels sonar_output
+                             TBB::tbb)
 target_compile_definitions(sonar_render PUBLIC SONAR_VERSION="${PROJECT_VERSION}")
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp")

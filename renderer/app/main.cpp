@@ -18,6 +18,7 @@
 #include "acquisition/ray_caster.h"
 #include "common/process.h"
 #include "gltf/gltf_scene_loader.h"
+#include "labels/class_catalogue.h"
 #include "progress_bar.h"
 #include "render/dataset_files.h"
 #include "render/render_job.h"
@@ -77,7 +78,8 @@ int run(int argc, char** argv) {
   std::string scene, poses, sonar_spec, input_dir, out_dir, frames;
   int threads = 0;
   bool no_noise = false, exr = false, ground_truth = false, fan = false, overwrite = false, quiet = false, list = false;
-  bool allow_outside_uris = false, resume = false, merge = false;
+  bool allow_outside_uris = false, resume = false, merge = false, labels = false;
+  std::string classes_file;
   int fan_height = 0;
   std::string seed_text;
   app.add_option("--scene", scene, "glTF scene (.gltf or .glb), Z-up world after glTF's Y-up conversion");
@@ -97,6 +99,12 @@ int run(int argc, char** argv) {
                "also write the per-pixel ground truth into the EXR's image part (elevation and its spread, 3-D "
                "point, object id and share, shadow); implies --exr");
   app.add_flag("--fan", fan, "write a Cartesian fan PNG per frame");
+  app.add_flag("--labels", labels,
+               "also write per frame the labelled objects' instance, class and shadow masks (16-bit PNGs, polar and "
+               "with --fan fan) and their boxes, from the glTF nodes' extras.sonar_class");
+  app.add_option("--classes", classes_file,
+                 "class catalogue for --labels (default: the installed share/sonarsim/classes.json)")
+      ->needs("--labels");
   app.add_option("--fan-height", fan_height, "fan image height in pixels, 1 to 65536 (default: range bins)")
       ->check(CLI::Range(1, kMaxFanHeight));
   std::string png_compression = "huffman";
@@ -171,6 +179,11 @@ int run(int argc, char** argv) {
   if (*seed_opt) sonar.seed = parse_seed(seed_text);
   if (no_noise) sonar.noise.model = sonar::NoiseModel::None;
   const sonar::Trajectory trajectory = reading(poses, [&] { return sonar::load_pose_csv(poses); });
+  sonar::ClassCatalogue classes;
+  if (labels) {
+    const std::string path = classes_file.empty() ? sonar::default_class_catalogue_path() : classes_file;
+    classes = reading(path, [&] { return sonar::load_class_catalogue(path); });
+  }
   sonar::SceneLoadResult loaded =
       reading(scene, [&] { return sonar::load_gltf_scene(scene, allow_outside_uris, sonar::available_memory()); });
   if (!quiet)
@@ -178,8 +191,9 @@ int run(int argc, char** argv) {
 
   sonar::RenderSettings settings;
   settings.out_dir = out_dir;
-  settings.outputs.layers = exr || ground_truth;
+  settings.outputs.layers = exr;
   settings.outputs.ground_truth = ground_truth;
+  settings.outputs.labels = labels;
   settings.outputs.fan = fan;
   settings.outputs.fan_height = fan_height;
   settings.outputs.png_compression =
@@ -189,6 +203,7 @@ int run(int argc, char** argv) {
   settings.resume = resume;
   settings.stop = &g_stop;
   settings.embree_isa = isa;
+  settings.classes = &classes;
   if (!frames.empty()) settings.frames = sonar::parse_frame_range(frames, "--frames");
 
   sonar::ProgressBar bar(stderr, !quiet);

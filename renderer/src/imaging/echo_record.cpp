@@ -17,6 +17,27 @@ void EchoRecorder::begin(int rows, int cols) {
   slots_.clear();
 }
 
+void EchoRecorder::dominant_groups(const std::vector<std::uint16_t>& group_of_mesh, double min_share,
+                                   std::uint16_t* out) const {
+  const auto group = [&](const Slot& s) { return s.mesh < group_of_mesh.size() ? group_of_mesh[s.mesh] : 0; };
+  for (std::size_t i = 0; i < moments_.size(); ++i) {
+    out[i] = 0;
+    if (!(moments_[i].weight > 0.0)) continue;
+    // A pixel holds few meshes: each group's weight is summed over the list.
+    std::uint16_t best = 0;
+    double best_weight = 0.0;
+    for (std::int32_t k = head_[i]; k >= 0; k = slots_[static_cast<std::size_t>(k)].next) {
+      const std::uint16_t g = group(slots_[static_cast<std::size_t>(k)]);
+      if (g == 0 || g == best) continue;
+      double weight = 0.0;
+      for (std::int32_t j = head_[i]; j >= 0; j = slots_[static_cast<std::size_t>(j)].next)
+        if (group(slots_[static_cast<std::size_t>(j)]) == g) weight += slots_[static_cast<std::size_t>(j)].weight;
+      if (weight > best_weight || (weight == best_weight && g < best)) best = g, best_weight = weight;
+    }
+    if (best != 0 && best_weight >= min_share * moments_[i].weight) out[i] = best;
+  }
+}
+
 void EchoRecorder::finish(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
                           const Pose& pose, const std::vector<std::uint32_t>& object_ids, PixelTruth& out) const {
   const std::size_t n = moments_.size();

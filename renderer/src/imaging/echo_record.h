@@ -66,6 +66,14 @@ class EchoRecorder {
   void finish(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d, const Pose& pose,
               const std::vector<std::uint32_t>& object_ids, PixelTruth& out) const;
 
+  // Whether a pixel of the recorded frame holds an echo (some contribution of positive weight).
+  bool has_echo(std::size_t pixel) const { return moments_[pixel].weight > 0.0; }
+  // Per pixel, the group of meshes (group_of_mesh[mesh]: e.g. a labelled
+  // instance; 0 and meshes past its end: none) that gives at least
+  // `min_share` of the pixel's echo, the heaviest on a tie of weights the
+  // smaller; 0 where none does or the pixel has no echo. `out` has rows x cols values.
+  void dominant_groups(const std::vector<std::uint16_t>& group_of_mesh, double min_share, std::uint16_t* out) const;
+
  private:
   struct Moments {
     double weight = 0.0, elevation = 0.0, elevation_square = 0.0;

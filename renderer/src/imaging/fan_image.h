@@ -70,6 +70,10 @@ class FanMapping {
   // The same bilinear view of a float polar image (rows x cols), not rounded,
   // into `fan` (height x width, row-major); pixels outside the fan get 0.
   void apply(const float* polar, float* fan) const;
+  // The view of a label mask (rows x cols): each fan pixel takes the value of
+  // its nearest polar pixel (the nearer of the two bilinear neighbours along
+  // each axis, the farther one on a tie), never a blend; pixels outside the fan get 0.
+  void apply_nearest(const std::uint16_t* polar, std::uint16_t* fan) const;
 
   // Where fan pixels lie in the sonar's x-y plane: pixel centres are at
   // integer (x, y), x to the right, y down; (forward, port) are body x and y

@@ -4,11 +4,12 @@
 
 namespace sonar {
 
-LayerNeeds layer_needs(const SonarDescription& d, bool textured_scene, bool ground_truth) {
+LayerNeeds layer_needs(const SonarDescription& d, bool textured_scene, bool ground_truth, bool labels) {
   LayerNeeds run;
   run.scheme = d.elevation_scheme;
   run.texture_filter = textured_scene && d.texture_filter == TextureFilter::Footprint;
   run.ground_truth = ground_truth;
+  run.labels = labels;
   return run;
 }
 
@@ -25,9 +26,10 @@ const std::vector<RayLayerRule>& ray_layer_rules() {
       {&LayerRequest::incidence, "always", [](const LayerNeeds&) { return true; }},
       // Footprint splatting spreads an interval over the plane of its rays.
       {&LayerRequest::normal, "`footprint` scheme", footprint},
-      // Footprint splatting keeps two surfaces apart; the ground truth names the objects of the echo.
-      {&LayerRequest::surface_id, "`footprint` scheme, or `--ground-truth`",
-       [](const LayerNeeds& run) { return footprint(run) || run.ground_truth; }},
+      // Footprint splatting keeps two surfaces apart; the ground truth names the objects of the echo; the
+      // labels name the object casting a shadow.
+      {&LayerRequest::surface_id, "`footprint` scheme, or `--ground-truth`, or `--labels`",
+       [](const LayerNeeds& run) { return footprint(run) || run.ground_truth || run.labels; }},
       // The footprint scheme filters textures per range bin, the others per ray.
       {&LayerRequest::texture_footprint, "`footprint` scheme and texture filter, on a textured scene",
        [](const LayerNeeds& run) { return footprint(run) && run.texture_filter; }},

@@ -19,8 +19,9 @@ struct LayerNeeds {
   // and the description filters textures over footprints (TextureFilter::Footprint).
   bool texture_filter = false;
   bool ground_truth = false;  // the per-pixel ground truth is written (--ground-truth)
+  bool labels = false;        // the labels are written (--labels)
 };
-LayerNeeds layer_needs(const SonarDescription& d, bool textured_scene, bool ground_truth = false);
+LayerNeeds layer_needs(const SonarDescription& d, bool textured_scene, bool ground_truth = false, bool labels = false);
 
 struct RayLayerRule {
   bool LayerRequest::*layer;

@@ -2,7 +2,10 @@
 
 #include "imaging/layer_needs.h"
 
+#include <cstdio>
+#include <regex>
 #include <sstream>
+#include <stdexcept>
 
 namespace sonar {
 
@@ -28,7 +31,83 @@ constexpr auto F = ProductType::Float;
 constexpr auto U = ProductType::Uint;
 constexpr auto B = ProductType::ByteFlag;
 
+bool always(const FrameOutputs&) { return true; }
+bool fan(const FrameOutputs& o) { return o.fan; }
+bool labels(const FrameOutputs& o) { return o.labels; }
+bool fan_labels(const FrameOutputs& o) { return o.labels && o.fan; }
+
 }  // namespace
+
+const std::vector<FrameFileRule>& frame_files() {
+  using FF = FrameFile;
+  static const std::vector<FrameFileRule> table = {
+      {FF::Polar, "frame_", ".png", "", always,
+       "the final 8-bit polar image (M × Nb), NNNNNN = the CSV's frame number"},
+      {FF::Fan, "fan_", ".png", "`--fan`", fan,
+       "the same frame as a Cartesian fan: sonar at the bottom centre, port on the left"},
+      {FF::Layers, "layers_", ".exr", "`--exr`, `--ground-truth`", writes_layers,
+       "part `rays` (Nr × Nb·azimuth samples, rows = elevation from the top, columns port to starboard) and part "
+       "`image` (M × Nb, rows = range from the farthest bin, columns port to starboard), with the channels of the "
+       "table below. Ids (`surface_id`, `object_id`) are 1 + the index of the glTF node that places the mesh — a "
+       "node is what a scene names, and an instanced mesh is one object per node —, 0 for none; the same whatever "
+       "meshes a run's frames can reach. ZIP. `oiiotool --info -v` lists them"},
+      {FF::Instances, "instances_", ".png", "`--labels`", labels,
+       "16-bit grey, the polar image's size and orientation: the labelled instance (1..K, manifest.json: "
+       "`labels.instances`) each pixel belongs to, 0 for background (see Labels)"},
+      {FF::Classes, "classes_", ".png", "`--labels`", labels,
+       "16-bit grey: the category id (the class catalogue's) of that pixel's instance, 0 for background"},
+      {FF::Shadows, "shadows_", ".png", "`--labels`", labels,
+       "16-bit grey: the instance whose acoustic shadow the pixel is in, 0 elsewhere"},
+      {FF::FanInstances, "fan_instances_", ".png", "`--labels --fan`", fan_labels,
+       "the instance mask in the fan's geometry (each fan pixel takes its nearest polar pixel's value; 0 outside "
+       "the fan)"},
+      {FF::FanClasses, "fan_classes_", ".png", "`--labels --fan`", fan_labels, "the class mask in the fan's geometry"},
+      {FF::FanShadows, "fan_shadows_", ".png", "`--labels --fan`", fan_labels,
+       "the shadow mask in the fan's geometry"},
+      {FF::Labels, "labels_", ".json", "`--labels`", labels,
+       "the frame's labelled instances with pixels: id, glTF node and name, class, category id, and per geometry "
+       "(`polar`, with `--fan` `fan`) the pixel count and the box `[x, y, w, h]` (COCO's convention)"},
+  };
+  return table;
+}
+
+const FrameFileRule& frame_file_rule(FrameFile file) {
+  for (const FrameFileRule& r : frame_files())
+    if (r.file == file) return r;
+  throw std::logic_error("frame_file_rule: a FrameFile without a row");
+}
+
+std::string frame_file_name(FrameFile file, std::int64_t frame) {
+  const FrameFileRule& r = frame_file_rule(file);
+  char number[32];
+  std::snprintf(number, sizeof number, "%06lld", static_cast<long long>(frame));
+  return std::string(r.prefix) + number + r.extension;
+}
+
+std::vector<std::string> frame_file_names_of(std::int64_t frame, const FrameOutputs& outputs) {
+  std::vector<std::string> names;
+  for (const FrameFileRule& r : frame_files())
+    if (r.written(outputs)) names.push_back(frame_file_name(r.file, frame));
+  return names;
+}
+
+bool is_frame_file_name(const std::string& name) {
+  static const std::regex pattern = [] {
+    std::string alternatives;
+    for (const FrameFileRule& r : frame_files())
+      alternatives += (alternatives.empty() ? "" : "|") + std::string(r.prefix) + "-?[0-9]+\\" + r.extension;
+    return std::regex(alternatives);
+  }();
+  return std::regex_match(name, pattern);
+}
+
+std::string frame_files_markdown() {
+  std::ostringstream s;
+  for (const FrameFileRule& r : frame_files())
+    s << "| `" << r.prefix << "NNNNNN" << r.extension << "`" << (*r.options ? std::string(" (") + r.options + ")" : "")
+      << " | " << r.description << " |\n";
+  return s.str();
+}
 
 const std::vector<FrameProduct>& frame_products() {
   static const std::vector<FrameProduct> table = {

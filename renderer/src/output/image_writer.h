@@ -2,6 +2,7 @@
 // Output sinks: a small interface, so PNG, EXR or another format can be
 // swapped without the renderer knowing. Every writer writes atomically
 // (common/atomic_file.h) and throws OutputError on failure.
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -14,12 +15,21 @@
 
 namespace sonar {
 
-// 8-bit single-channel image writer (PNG by default).
+// A 16-bit single-channel image (label masks), row-major, row 0 at the top.
+struct Gray16View {
+  int width = 0, height = 0;
+  const std::uint16_t* pixels = nullptr;  // width * height values
+};
+
+// Single-channel image writer (PNG by default): 8-bit images, and 16-bit
+// ones (PNG's big-endian samples; label masks, whose long runs of one value
+// zlib's run-length strategy codes).
 class GrayImageWriter {
  public:
   virtual ~GrayImageWriter() = default;
   virtual std::string extension() const = 0;  // ".png"
   virtual void write(const std::filesystem::path& path, const GrayImage& image) const = 0;
+  virtual void write(const std::filesystem::path& path, const Gray16View& image) const = 0;
 };
 
 // PNG compression. Huffman (the default): zlib's Huffman coding alone,
@@ -29,6 +39,14 @@ class GrayImageWriter {
 enum class PngCompression { Huffman, None };
 
 std::unique_ptr<GrayImageWriter> make_png_writer(PngCompression compression = PngCompression::Huffman);
+
+// A 16-bit grey PNG read back (the run's own label masks, for its COCO
+// files). Throws OutputError naming `path` when it is not one.
+struct Gray16Image {
+  int width = 0, height = 0;
+  std::vector<std::uint16_t> pixels;
+};
+Gray16Image read_gray16_png(const std::filesystem::path& path);
 
 // What goes into a frame's layer file. Null members are left out.
 struct FrameLayers {

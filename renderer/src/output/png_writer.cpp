@@ -1,4 +1,5 @@
-// 8-bit grey PNG through libpng.
+// 8- and 16-bit grey PNG through libpng.
+#include <OpenImageIO/imageio.h>
 #include <png.h>
 #include <zlib.h>
 
@@ -49,15 +50,37 @@ class PngWriter final : public GrayImageWriter {
       throw OutputError(path.string() + ": image size does not match its pixel buffer");
     // Encoded in memory, then written (atomically) by us, so that a failed
     // write is always reported.
-    write_file_atomically(path, encode(path, image));
+    write_file_atomically(path, encode(path, image.width, image.height, 8, [&](int row, std::vector<png_byte>&) {
+      return image.pixels.data() + static_cast<std::size_t>(row) * image.width;
+    }));
+  }
+
+  void write(const std::filesystem::path& path, const Gray16View& image) const override {
+    if (image.width < 1 || image.height < 1 || !image.pixels)
+      throw OutputError(path.string() + ": image size does not match its pixel buffer");
+    const std::size_t width = static_cast<std::size_t>(image.width);
+    write_file_atomically(path, encode(path, image.width, image.height, 16, [&](int row, std::vector<png_byte>& out) {
+      // PNG's samples are big-endian, whatever the host.
+      out.resize(2 * width);
+      const std::uint16_t* v = image.pixels + static_cast<std::size_t>(row) * width;
+      for (std::size_t x = 0; x < width; ++x) {
+        out[2 * x] = static_cast<png_byte>(v[x] >> 8);
+        out[2 * x + 1] = static_cast<png_byte>(v[x] & 0xff);
+      }
+      return static_cast<const png_byte*>(out.data());
+    }));
   }
 
  private:
   PngCompression compression_;
 
-  std::string encode(const std::filesystem::path& path, const GrayImage& image) const {
+  // row(r, scratch) gives row r's bytes (in `scratch` or elsewhere).
+  template <typename Row>
+  std::string encode(const std::filesystem::path& path, int width, int height, int depth, Row&& row) const {
     std::string bytes;
-    bytes.reserve(image.pixels.size() + image.pixels.size() / 8 + 1024);
+    const std::size_t raw = static_cast<std::size_t>(width) * height * (depth / 8);
+    bytes.reserve(depth == 8 ? raw + raw / 8 + 1024 : 1024);
+    std::vector<png_byte> scratch;
     ErrorText error;
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &error, on_error, on_warning);
     if (!png) throw OutputError(path.string() + ": cannot create a PNG encoder");
@@ -73,16 +96,15 @@ class PngWriter final : public GrayImageWriter {
       throw OutputError(path.string() + ": cannot encode PNG: " + error.text);
     }
     png_set_write_fn(png, &bytes, append, flush);
-    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
+    png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), depth,
                  PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
     if (compression_ == PngCompression::None)
       png_set_compression_level(png, Z_NO_COMPRESSION);
     else
-      png_set_compression_strategy(png, Z_HUFFMAN_ONLY);
+      png_set_compression_strategy(png, depth == 8 ? Z_HUFFMAN_ONLY : Z_RLE);
     png_write_info(png, info);
-    for (int row = 0; row < image.height; ++row)
-      png_write_row(png, image.pixels.data() + static_cast<std::size_t>(row) * image.width);
+    for (int r = 0; r < height; ++r) png_write_row(png, row(r, scratch));
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     return bytes;
@@ -93,6 +115,19 @@ class PngWriter final : public GrayImageWriter {
 
 std::unique_ptr<GrayImageWriter> make_png_writer(PngCompression compression) {
   return std::make_unique<PngWriter>(compression);
+}
+
+Gray16Image read_gray16_png(const std::filesystem::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) throw OutputError(path.string() + ": written but cannot be read back: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.nchannels != 1 || spec.format != OIIO::TypeDesc::UINT16)
+    throw OutputError(path.string() + ": not a 16-bit grey PNG");
+  Gray16Image image{spec.width, spec.height, std::vector<std::uint16_t>(std::size_t(spec.width) * spec.height)};
+  if (!in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT16, image.pixels.data()))
+    throw OutputError(path.string() + ": cannot be read back: " + in->geterror());
+  in->close();
+  return image;
 }
 
 }  // namespace sonar

@@ -9,6 +9,8 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "output/coco_writer.h"
+#include "output/frame_products.h"
 #include "render/render_job.h"
 #include "trajectory/pose_csv.h"
 
@@ -20,7 +22,6 @@ namespace {
 
 const std::regex kManifest(R"(manifest(_frames_-?[0-9]*--?[0-9]*)?\.json)");
 const std::regex kShardManifest(R"(manifest_frames_-?[0-9]*--?[0-9]*\.json)");
-const std::regex kFrameFile(R"((frame|fan)_-?[0-9]+\.png|layers_-?[0-9]+\.exr)");
 
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -29,13 +30,18 @@ std::string read_bytes(const fs::path& p) {
   return s.str();
 }
 
-std::vector<fs::path> files_matching(const fs::path& dir, const std::regex& re) {
+template <typename Match>
+std::vector<fs::path> files_where(const fs::path& dir, Match&& match) {
   std::vector<fs::path> found;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
-    if (std::regex_match(it->path().filename().string(), re)) found.push_back(it->path());
+    if (match(it->path().filename().string())) found.push_back(it->path());
   std::sort(found.begin(), found.end());
   return found;
+}
+
+std::vector<fs::path> files_matching(const fs::path& dir, const std::regex& re) {
+  return files_where(dir, [&](const std::string& name) { return std::regex_match(name, re); });
 }
 
 // A file name of the folder itself, not a path out of it.
@@ -133,7 +139,11 @@ nlohmann::json frame_entry(const fs::path& dir, std::int64_t frame, double time_
 void remove_dataset(const fs::path& dir) {
   const RunFileNames names = run_file_names(std::nullopt);
   std::vector<fs::path> doomed = manifests_in(dir);  // first: nothing may describe what goes next
-  for (const fs::path& p : files_matching(dir, kFrameFile)) doomed.push_back(p);
+  for (const fs::path& p : files_where(dir, is_frame_file_name)) doomed.push_back(p);
+  for (const std::string& stem : coco_stems()) {
+    const std::regex coco(stem + R"((_frames_-?[0-9]*--?[0-9]*)?\.json)");
+    for (const fs::path& p : files_matching(dir, coco)) doomed.push_back(p);
+  }
   doomed.push_back(dir / names.poses);
   doomed.push_back(dir / names.sonar);
   for (const fs::path& p : doomed) {
@@ -211,8 +221,28 @@ std::size_t merge_shard_manifests(const fs::path& dir, bool overwrite) {
   merged["complete"] = true;
   const std::string text = manifest_text(merged);
   const fs::path out = dir / run_file_names(std::nullopt).manifest;
-  if (!overwrite && fs::exists(out) && read_bytes(out) != text)
+  const bool same = fs::exists(out) && read_bytes(out) == text;
+  if (!overwrite && fs::exists(out) && !same)
     throw OutputError(out.string() + ": exists with other content (pass --overwrite to replace it)");
+  // The labels' COCO shards, one per shard manifest, into the whole run's
+  // files (the same bytes again when the merge is repeated).
+  if (merged.contains("labels")) {
+    const bool fan = merged.value("outputs", nlohmann::json::object()).value("fan_png", false);
+    for (std::size_t g = 0; g < (fan ? 2u : 1u); ++g) {
+      const std::string& stem = coco_stems()[g];
+      const std::vector<CocoShard> coco = coco_shards_in(dir, stem);
+      for (const fs::path& s : shards) {
+        const std::string range = s.filename().string().substr(std::string("manifest").size());  // "_frames_A-B.json"
+        if (!fs::exists(dir / (stem + range)))
+          throw OutputError((dir / (stem + range)).string() + ": missing, though " + s.filename().string() +
+                            " has labels (the shard did not finish: --resume it)");
+      }
+      if (coco.size() != shards.size())
+        throw OutputError(dir.string() + ": " + std::to_string(coco.size()) + " " + stem + "_frames_*.json for " +
+                          std::to_string(shards.size()) + " shard manifests (remove the stray ones)");
+      merge_coco_shards(coco, dir / (stem + ".json"), overwrite || same);
+    }
+  }
   write_file_atomically(out, text);
   return frames.size();
 }

@@ -1,55 +1,49 @@
 #include "render/frame_renderer.h"
 
-#include <cstdio>
+#include <stdexcept>
+
+#include "common/atomic_file.h"
 
 namespace sonar {
 
 FrameFileNames frame_file_names(std::int64_t frame, const FrameOutputs& outputs) {
-  char number[32];
-  std::snprintf(number, sizeof number, "%06lld", static_cast<long long>(frame));
-  FrameFileNames names;
-  names.polar = std::string("frame_") + number + ".png";
-  if (outputs.fan) names.fan = std::string("fan_") + number + ".png";
-  if (outputs.layers || outputs.ground_truth) names.layers = std::string("layers_") + number + ".exr";
-  return names;
+  const auto name = [&](FrameFile f) {
+    return frame_file_rule(f).written(outputs) ? frame_file_name(f, frame) : std::string();
+  };
+  return {name(FrameFile::Polar), name(FrameFile::Fan), name(FrameFile::Layers)};
 }
-
-namespace {
-
-FrameOutputs with_implied(FrameOutputs o) {
-  o.layers = o.layers || o.ground_truth;
-  return o;
-}
-
-}  // namespace
 
 FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, const FrameOutputs& outputs,
-                             const std::vector<const Pose*>* poses, EmbreeIsa isa)
+                             const std::vector<const Pose*>* poses, EmbreeIsa isa, const LabelTable* labels)
     : sonar_(sonar),
-      outputs_(with_implied(outputs)),
+      outputs_(outputs),
       pattern_(make_ray_pattern(sonar)),
       cast_meshes_(poses && pattern_.range_limit_m > 0.0f
                        ? meshes_within_reach(scene, *poses, pattern_.range_limit_m)
                        : std::vector<char>{}),
       caster_(scene, cast_meshes_.empty() ? nullptr : &cast_meshes_, isa, sonar.texture_filter),
-      request_(sonar::layer_request(layer_needs(sonar, caster_.has_reflectivity_textures(), outputs_.ground_truth))),
+      request_(sonar::layer_request(
+          layer_needs(sonar, caster_.has_reflectivity_textures(), outputs.ground_truth, outputs.labels))),
       refine_edges_(sonar.elevation_scheme == ElevationScheme::Footprint && sonar.edge_subdivisions > 1),
       image_writer_(make_png_writer(outputs.png_compression)),
-      layer_writer_(outputs_.layers ? make_exr_writer() : nullptr),
+      layer_writer_(writes_layers(outputs) ? make_exr_writer() : nullptr),
       speckle_(sonar.noise.model == NoiseModel::Speckle ? std::make_unique<SpeckleModel>(sonar) : nullptr),
       // The speckle model applies the TVG itself, after its receiver noise.
       row_gains_(speckle_ ? row_losses(sonar) : row_gains(sonar)),
       azimuth_(speckle_ || sonar.azimuth_pattern == AzimuthPattern::None ? std::nullopt
                                                                            : std::make_optional<AzimuthKernel>(sonar)) {
-  if (outputs_.fan_height <= 0) outputs_.fan_height = sonar_.range_bins;
-  if (outputs_.layers)
+  if (writes_layers(outputs_))
     for (const Mesh& m : scene.meshes) object_ids_.push_back(surface_id_of(m));
   if (outputs_.fan)
-    fan_ = std::make_unique<FanMapping>(sonar_.range_bins, sonar_.beams, sonar_, outputs_.fan_height);
+    fan_ = std::make_unique<FanMapping>(sonar_.range_bins, sonar_.beams, sonar_, fan_rows(outputs_, sonar_.range_bins));
+  if (outputs_.labels) {
+    if (!labels) throw std::logic_error("FrameRenderer: labels asked for without a label table");
+    labels_ = labels;
+  }
 }
 
 void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
-  EchoRecorder* echoes = outputs_.ground_truth ? &b.echoes : nullptr;
+  EchoRecorder* echoes = records_echoes(outputs_) ? &b.echoes : nullptr;
   caster_.cast(pose, pattern_, request_, b.rays);
   if (refine_edges_) {
     // Footprint splatting is exact on planes; only the elevation intervals
@@ -67,7 +61,11 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   const bool paper_noise = sonar_.noise.model == NoiseModel::Paper && azimuth_;
   if (azimuth_) azimuth_->apply(b.intensity, b.azimuth_row, paper_noise ? &b.no_echo : nullptr);
   apply_row_gains(row_gains_, b.intensity);
-  if (echoes) b.echoes.finish(pattern_, b.rays, sonar_, pose, object_ids_, b.truth);
+  if (outputs_.ground_truth) b.echoes.finish(pattern_, b.rays, sonar_, pose, object_ids_, b.truth);
+  if (labels_) {
+    label_polar(b.echoes, pattern_, b.rays, sonar_, *labels_, b.labels);
+    if (fan_) label_fan(*fan_, b.labels);
+  }
   if (speckle_)
     speckle_->apply(b.intensity, pattern_, b.rays, pose, b.final_image, b.speckle);
   else
@@ -93,6 +91,25 @@ void FrameRenderer::write(const Pose& pose, const FrameBuffers& b, const std::fi
     layers.final_image = &b.final_image;
     if (outputs_.ground_truth) layers.truth = &b.truth;
     layer_writer_->write(dir / names.layers, layers);
+  }
+  if (labels_) {
+    const LabelMasks& m = b.labels;
+    const auto mask = [&](FrameFile f, const LabelMask& l) {
+      image_writer_->write(dir / frame_file_name(f, pose.frame), Gray16View{l.width, l.height, l.values.data()});
+    };
+    mask(FrameFile::Instances, m.instances);
+    mask(FrameFile::Classes, m.classes);
+    mask(FrameFile::Shadows, m.shadows);
+    if (fan_) {
+      mask(FrameFile::FanInstances, m.fan_instances);
+      mask(FrameFile::FanClasses, m.fan_classes);
+      mask(FrameFile::FanShadows, m.fan_shadows);
+    }
+    const std::size_t k = labels_->instances.size();
+    const std::vector<MaskBox> polar = mask_boxes(m.instances, k);
+    const std::vector<MaskBox> fan = fan_ ? mask_boxes(m.fan_instances, k) : std::vector<MaskBox>{};
+    write_file_atomically(dir / frame_file_name(FrameFile::Labels, pose.frame),
+                          labels_json(pose.frame, *labels_, polar, fan_ ? &fan : nullptr));
   }
 }
 

@@ -14,22 +14,14 @@
 #include "imaging/propagation.h"
 #include "imaging/azimuth_pattern.h"
 #include "imaging/speckle.h"
+#include "labels/label_masks.h"
+#include "output/frame_products.h"
 #include "output/image_writer.h"
 #include "scene/scene.h"
 #include "sonar/sonar_description.h"
 #include "trajectory/pose.h"
 
 namespace sonar {
-
-// What a run writes besides the 8-bit polar image.
-struct FrameOutputs {
-  bool layers = false;  // multi-layer EXR of the ray layers and the float images
-  // The per-pixel ground truth (PixelTruth) in the EXR's image part; implies layers.
-  bool ground_truth = false;
-  bool fan = false;     // Cartesian fan PNG
-  int fan_height = 0;   // pixels; 0 = as many as range bins
-  PngCompression png_compression = PngCompression::Huffman;  // polar and fan PNGs
-};
 
 // Per-thread working memory, reused from frame to frame.
 struct FrameBuffers {
@@ -40,12 +32,14 @@ struct FrameBuffers {
   SpeckleBuffers speckle;  // noise.model = speckle only
   std::vector<float> azimuth_row;  // an azimuth pattern without the speckle model only: one image row
   std::vector<std::uint8_t> no_echo;  // the same: pixels without an echo of their own column
-  EchoRecorder echoes;     // outputs.ground_truth only (else left empty)
+  EchoRecorder echoes;     // outputs.ground_truth or outputs.labels only (else left empty)
   PixelTruth truth;        // outputs.ground_truth only
+  LabelMasks labels;       // outputs.labels only
   GrayImage polar;  // the 8-bit image handed to the writer
 };
 
-// The names of a frame's files, relative to the output folder.
+// The names of a frame's image and layer files, relative to the output
+// folder (output/frame_products.h: frame_files()).
 struct FrameFileNames {
   std::string polar, fan, layers;  // empty when not written
 };
@@ -56,8 +50,11 @@ class FrameRenderer {
   // The scene must outlive the renderer. With `poses`, meshes that no ray
   // cast from any of them can reach are left out of the ray caster. `isa`
   // caps Embree's instruction set (see EmbreeIsa).
+  // `labels`: the scene's label table (labels/label_table.h), needed with
+  // outputs.labels and outliving the renderer.
   FrameRenderer(const Scene& scene, const SonarDescription& sonar, const FrameOutputs& outputs,
-                const std::vector<const Pose*>* poses = nullptr, EmbreeIsa isa = EmbreeIsa::Auto);
+                const std::vector<const Pose*>* poses = nullptr, EmbreeIsa isa = EmbreeIsa::Auto,
+                const LabelTable* labels = nullptr);
 
   // Casting, image formation and noise: fills `buffers`, writes nothing.
   void render(const Pose& pose, FrameBuffers& buffers) const;
@@ -87,6 +84,7 @@ class FrameRenderer {
   std::unique_ptr<GrayImageWriter> image_writer_;
   std::unique_ptr<LayerWriter> layer_writer_;  // null unless layers are written
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
+  const LabelTable* labels_ = nullptr;          // null unless labels are written
   std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
   std::vector<float> row_gains_;  // per image row: propagation loss (and TVG without speckle); empty: none
   // The beams' azimuth pattern on the intensity (none without a pattern, or

@@ -19,6 +19,8 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "labels/label_table.h"
+#include "output/coco_writer.h"
 #include "output/frame_products.h"
 #include "render/dataset_files.h"
 #include "render/run_checks.h"
@@ -83,16 +85,47 @@ nlohmann::json surface_ids(const Scene& scene) {
   return list;
 }
 
-std::vector<std::string> files_of(const FrameFileNames& names) {
-  std::vector<std::string> files{names.polar};
-  if (!names.fan.empty()) files.push_back(names.fan);
-  if (!names.layers.empty()) files.push_back(names.layers);
-  return files;
+// The COCO files a run writes (none without labels).
+std::vector<fs::path> coco_paths(const RenderSettings& settings) {
+  if (!settings.outputs.labels) return {};
+  const RunFileNames names = run_file_names(settings.frames);
+  std::vector<fs::path> paths{settings.out_dir / names.coco_polar};
+  if (settings.outputs.fan) paths.push_back(settings.out_dir / names.coco_fan);
+  return paths;
+}
+
+// The COCO files of a run whose frames have all landed, from their instance
+// masks read back one frame at a time (so that frames kept by --resume are
+// in them too), in increasing frame number.
+void write_coco_files(const RenderSettings& settings, const std::vector<const Pose*>& selected,
+                      const LabelTable& labels, const ClassCatalogue& classes) {
+  std::vector<std::int64_t> frames;
+  for (const Pose* p : selected) frames.push_back(p->frame);
+  std::sort(frames.begin(), frames.end());
+  std::vector<CocoCategory> categories;
+  for (const ObjectClass& c : classes.classes) categories.push_back({c.id, c.name});
+  const std::vector<int> category_of(labels.category_of_instance.begin(), labels.category_of_instance.end());
+  const std::vector<fs::path> paths = coco_paths(settings);
+  const FrameFile masks[] = {FrameFile::Instances, FrameFile::FanInstances};
+  const FrameFile images[] = {FrameFile::Polar, FrameFile::Fan};
+  for (std::size_t g = 0; g < paths.size(); ++g) {
+    const nlohmann::json info = {{"description", std::string("sonar-render labels, ") + (g ? "fan" : "polar") +
+                                                     " images (categories: the class catalogue; id 0 background)"},
+                                 {"version", SONAR_VERSION}};
+    CocoWriter writer(paths[g], info, categories, settings.overwrite || settings.resume);
+    for (const std::int64_t f : frames) {
+      const Gray16Image m = read_gray16_png(settings.out_dir / frame_file_name(masks[g], f));
+      const auto w = static_cast<std::uint32_t>(m.width), h = static_cast<std::uint32_t>(m.height);
+      writer.add_image(f, frame_file_name(images[g], f), w, h, annotations_from_instances(m.pixels, h, w, f, category_of));
+    }
+    writer.finish();
+  }
 }
 
 // Everything the manifest says but its frames and state.
 nlohmann::json manifest_head(const Scene& scene, const SonarDescription& sonar, const RunInputs& inputs,
-                             const RenderSettings& settings, const FrameRenderer& renderer) {
+                             const RenderSettings& settings, const FrameRenderer& renderer,
+                             const std::optional<LabelTable>& labels) {
   nlohmann::json manifest;
   manifest["program"] = "sonar-render";
   manifest["version"] = SONAR_VERSION;
@@ -112,11 +145,11 @@ nlohmann::json manifest_head(const Scene& scene, const SonarDescription& sonar, 
   if (settings.frames) manifest["frame_range"] = range_text(settings.frames);
   manifest["outputs"] = {{"polar_png", true},
                          {"fan_png", settings.outputs.fan},
-                         {"fan_height", settings.outputs.fan ? renderer.outputs().fan_height : 0},
-                         {"layers_exr", renderer.outputs().layers},
+                         {"fan_height", settings.outputs.fan ? fan_rows(settings.outputs, sonar.range_bins) : 0},
+                         {"layers_exr", writes_layers(settings.outputs)},
                          {"ground_truth_exr", settings.outputs.ground_truth},
                          {"png_compression", settings.outputs.png_compression == PngCompression::None ? "none" : "huffman"}};
-  if (renderer.outputs().layers) {
+  if (writes_layers(settings.outputs)) {
     const LayerRequest& req = renderer.layer_request();
     nlohmann::json rays = nlohmann::json::array(), image = nlohmann::json::array(), truth = nlohmann::json::array();
     for (const FrameProduct& p : frame_products()) {
@@ -134,6 +167,7 @@ nlohmann::json manifest_head(const Scene& scene, const SonarDescription& sonar, 
     if (settings.outputs.ground_truth) manifest["layers"]["image"]["ground_truth"] = truth;
     if (req.surface_id) manifest["surface_ids"] = surface_ids(scene);
   }
+  if (labels) manifest["labels"] = labels_manifest(*labels, *settings.classes);
   return manifest;
 }
 
@@ -188,10 +222,15 @@ FrameRange parse_frame_range(const std::string& text, const std::string& source)
   return r;
 }
 
+const std::vector<std::string>& coco_stems() {
+  static const std::vector<std::string> stems{"coco_polar", "coco_fan"};
+  return stems;
+}
+
 RunFileNames run_file_names(const std::optional<FrameRange>& frames) {
-  RunFileNames n{"poses_gt.csv", "sonar.json", "manifest.json"};
-  if (frames) n.manifest = "manifest_frames_" + range_text(frames) + ".json";
-  return n;
+  const std::string range = frames ? "_frames_" + range_text(frames) : "";
+  return {"poses_gt.csv", "sonar.json", "manifest" + range + ".json", coco_stems()[0] + range + ".json",
+          coco_stems()[1] + range + ".json"};
 }
 
 RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, const SonarDescription& sonar,
@@ -205,6 +244,13 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
     throw InputError(inputs.poses, "", "no frame of the trajectory lies in the frame range " +
                                            range_text(settings.frames));
 
+  // The scene's classes, before the folder is made.
+  std::optional<LabelTable> labels;
+  if (settings.outputs.labels) {
+    if (!settings.classes) throw std::logic_error("run_render_job: labels without a class catalogue");
+    labels = make_label_table(scene, *settings.classes, inputs.scene);
+  }
+
   // Everything this run will write, checked before any work is done.
   std::error_code ec;
   fs::create_directories(settings.out_dir, ec);
@@ -214,16 +260,16 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   const RunFileNames run_names = run_file_names(settings.frames);
   const fs::path manifest_path = settings.out_dir / run_names.manifest;
   if (!settings.overwrite && !settings.resume) {
-    for (const Pose* p : selected) {
-      const FrameFileNames names = frame_file_names(p->frame, settings.outputs);
-      for (const std::string* n : {&names.polar, &names.fan, &names.layers})
-        if (!n->empty() && fs::exists(settings.out_dir / *n))
-          throw OutputError((settings.out_dir / *n).string() +
+    for (const Pose* p : selected)
+      for (const std::string& n : frame_file_names_of(p->frame, settings.outputs))
+        if (fs::exists(settings.out_dir / n))
+          throw OutputError((settings.out_dir / n).string() +
                             ": exists (pass --resume to finish the run, --overwrite to replace the dataset)");
-    }
-    if (fs::exists(manifest_path))
-      throw OutputError(manifest_path.string() +
-                        ": exists (pass --resume to finish the run, --overwrite to replace the dataset)");
+    std::vector<fs::path> run_outputs{manifest_path};
+    for (const fs::path& p : coco_paths(settings)) run_outputs.push_back(p);
+    for (const fs::path& p : run_outputs)
+      if (fs::exists(p))
+        throw OutputError(p.string() + ": exists (pass --resume to finish the run, --overwrite to replace the dataset)");
   }
 
   // The whole trajectory's ground truth (normalised quaternions), so runs
@@ -241,13 +287,14 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   const int workers = static_cast<int>(std::min<std::size_t>(selected.size(), threads));
   check_run_memory(estimate_run_memory(scene, sonar, settings.outputs,
                                        layer_request(layer_needs(sonar, !scene.textures.empty(),
-                                                                 settings.outputs.ground_truth)),
+                                                                 settings.outputs.ground_truth, settings.outputs.labels)),
                                        workers),
                    settings.memory_available > 0 ? settings.memory_available : available_memory(), inputs.sonar);
-  const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa);
+  const FrameRenderer renderer(scene, sonar, settings.outputs, &selected, settings.embree_isa,
+                               labels ? &*labels : nullptr);
   check_pose_precision(selected, renderer.caster().origin(), sonar, inputs.poses);
 
-  const nlohmann::json head = manifest_head(scene, sonar, inputs, settings, renderer);
+  const nlohmann::json head = manifest_head(scene, sonar, inputs, settings, renderer, labels);
   // The folder's other runs must have rendered alike (the same bytes for a
   // frame); --resume takes the frames its own manifest lists as landed.
   std::map<std::int64_t, nlohmann::json> landed;
@@ -277,9 +324,8 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < selected.size(); ++i) {
     const auto it = landed.find(selected[i]->frame);
-    const FrameFileNames names = frame_file_names(selected[i]->frame, settings.outputs);
     if (it != landed.end() && it->second == frame_entry(settings.out_dir, selected[i]->frame, selected[i]->time_s,
-                                                        files_of(names)))
+                                                        frame_file_names_of(selected[i]->frame, settings.outputs)))
       entries[i] = it->second;
     else
       todo.push_back(i);
@@ -300,8 +346,8 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
         FrameBuffers& b = buffers.local();
         renderer.render(pose, b);
         renderer.write(pose, b, settings.out_dir);
-        nlohmann::json entry = frame_entry(settings.out_dir, pose.frame, pose.time_s,
-                                           files_of(frame_file_names(pose.frame, settings.outputs)));
+        nlohmann::json entry =
+            frame_entry(settings.out_dir, pose.frame, pose.time_s, frame_file_names_of(pose.frame, settings.outputs));
         std::lock_guard<std::mutex> lock(landing);
         manifest.land(todo[k], std::move(entry));
         ++done;
@@ -314,6 +360,14 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
     throw;
   }
   const bool complete = done == selected.size();
+  // The COCO files before the manifest says the run is complete.
+  if (complete && labels) try {
+      write_coco_files(settings, selected, *labels, *settings.classes);
+    } catch (...) {
+      manifest.write(false);
+      remove_own_temp_files(settings.out_dir);
+      throw;
+    }
   manifest.write(complete);
   if (!complete) {
     remove_own_temp_files(settings.out_dir);
@@ -327,6 +381,7 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   report.frames = todo.size();
   report.resumed = selected.size() - todo.size();
   report.run_files = {settings.out_dir / run_names.poses, settings.out_dir / run_names.sonar, manifest_path};
+  for (const fs::path& p : coco_paths(settings)) report.run_files.push_back(p);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "labels/class_catalogue.h"
 #include "render/frame_renderer.h"
 
 namespace sonar {
@@ -38,6 +39,8 @@ struct RenderSettings {
   bool resume = false;               // render only the frames the run's manifest does not list as landed
   EmbreeIsa embree_isa = EmbreeIsa::Auto;  // cap on Embree's instruction set
   std::uint64_t memory_available = 0;      // bytes the run may take; 0: what the machine has free
+  // The class catalogue the labels name categories from (outputs.labels only; must outlive the call).
+  const ClassCatalogue* classes = nullptr;
   // Set (to the signal's number) to stop: workers start no new frame.
   const std::atomic<int>* stop = nullptr;
 };
@@ -46,7 +49,7 @@ struct RenderReport {
   std::size_t frames = 0;   // rendered by this run
   std::size_t resumed = 0;  // found landed (--resume) and kept
   double seconds = 0.0;
-  std::vector<std::filesystem::path> run_files;  // ground truth, sonar description, manifest
+  std::vector<std::filesystem::path> run_files;  // ground truth, sonar description, manifest, COCO files
 };
 
 // The run stopped on settings.stop: the frames that landed are in the
@@ -66,7 +69,8 @@ using ProgressCallback = std::function<void(std::size_t done, std::size_t total)
 // The ground truth, the sonar description and the manifest are written
 // first; the manifest lists each frame as it lands (with its files' sizes)
 // and says "complete" once all have. Throws InputError when no frame is
-// selected, when a pose is too far from the scene for float precision, or
+// selected, when the labels are asked for on a scene whose classes the
+// catalogue lacks or that has none (labels/label_table.h), when a pose is too far from the scene for float precision, or
 // when the run would not fit in memory (render/run_checks.h); OutputError
 // when a file would be overwritten without settings.overwrite or
 // settings.resume, when the folder holds runs whose bytes would differ from
@@ -80,7 +84,12 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
 // runs splitting one trajectory into one folder do not collide).
 struct RunFileNames {
   std::string poses, sonar, manifest;
+  // The labels' COCO files (--labels; the fan's with --fan): coco_polar.json,
+  // coco_polar_frames_A-B.json for --frames A:B.
+  std::string coco_polar, coco_fan;
 };
+// The COCO files' stems, "coco_polar" and "coco_fan".
+const std::vector<std::string>& coco_stems();
 RunFileNames run_file_names(const std::optional<FrameRange>& frames);
 
 }  // namespace sonar

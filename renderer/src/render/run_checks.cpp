@@ -79,7 +79,7 @@ void check_pose_precision(const std::vector<const Pose*>& poses, const Imath::V3
 
 void check_fan_size(const SonarDescription& d, const FrameOutputs& outputs) {
   if (!outputs.fan) return;
-  const int height = outputs.fan_height > 0 ? outputs.fan_height : d.range_bins;
+  const int height = fan_rows(outputs, d.range_bins);
   const std::int64_t pixels = std::int64_t(fan_width(d, height)) * height;
   if (pixels > kMaxFanPixels)
     throw InputError("", "--fan-height " + std::to_string(height),
@@ -91,7 +91,7 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
                                    const LayerRequest& request, int threads) {
   const std::uint64_t rays = std::uint64_t(d.beams) * d.azimuth_samples * d.rays_per_beam;
   const std::uint64_t pixels = std::uint64_t(d.beams) * d.range_bins;
-  const int fan_height = outputs.fan_height > 0 ? outputs.fan_height : d.range_bins;
+  const int fan_height = fan_rows(outputs, d.range_bins);
   const std::uint64_t fan_pixels = outputs.fan ? std::uint64_t(fan_width(d, fan_height)) * fan_height : 0;
   std::uint64_t triangles = 0;
   for (const Mesh& m : scene.meshes) triangles += m.indices.size() / 3;
@@ -99,15 +99,19 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   // Per thread: the ray layers; the image sums (double), intensity, final
   // values and pixels, the polar copy and its PNG; the fan and its PNG; the
   // EXR's float copy of the layers and images and its encoded file; the
-  // ground truth's recorder (48 bytes of moments, a list head and about one
-  // 16-byte object slot a pixel) and its 41 bytes a pixel, plus the shadow as
-  // floats for the EXR.
-  const bool layers = outputs.layers || outputs.ground_truth;
+  // echo recorder of the ground truth and the labels (48 bytes of moments, a
+  // list head and about one 16-byte object slot a pixel); the ground truth's
+  // 41 bytes a pixel, plus the shadow as floats for the EXR; the labels' three
+  // 16-bit masks and the shadows' 4-byte gap ranges a pixel, with their PNGs,
+  // and with a fan the three fan masks and their PNGs.
+  const bool layers = writes_layers(outputs);
   const std::uint64_t ray_term = rays * bytes_per_ray(request);
   const std::uint64_t image_term = pixels * (8 + 4 + 4 + 1 + 1 + 1);
   const std::uint64_t fan_term = fan_pixels * 2;
+  const std::uint64_t recorder_term = records_echoes(outputs) ? pixels * (48 + 4 + 16) : 0;
   const std::uint64_t exr_term = (layers ? rays * (sizeof(float) + bytes_per_ray(request)) + pixels * 8 : 0) +
-                                 (outputs.ground_truth ? pixels * (48 + 4 + 16 + 41 + 4) : 0);
+                                 (outputs.ground_truth ? pixels * (41 + 4) : 0);
+  const std::uint64_t labels_term = outputs.labels ? pixels * (3 * 2 + 4 + 2) + fan_pixels * (3 * 2 + 2) : 0;
   // Shared: the pattern (direction, elevation, weight, elevation interval a
   // ray), the fan's taps (24 bytes a pixel), the caster's float vertices,
   // indices and BVH (~112 bytes a triangle).
@@ -131,15 +135,17 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
 
   MemoryEstimate e;
   e.threads = std::max(1, threads);
-  e.per_thread = ray_term + image_term + fan_term + exr_term + azimuth_thread_term + speckle_thread_term;
+  e.per_thread =
+      ray_term + image_term + fan_term + recorder_term + exr_term + labels_term + azimuth_thread_term + speckle_thread_term;
   e.bytes = e.per_thread * e.threads + pattern_term + fan_taps + caster_term + azimuth_term + speckle_term;
   const std::uint64_t rays_total = ray_term * e.threads + pattern_term;
   const std::uint64_t image_total = (image_term + speckle_thread_term) * e.threads + speckle_term;
   const std::uint64_t fan_total = fan_term * e.threads + fan_taps;
-  const std::uint64_t exr_total = exr_term * e.threads;
-  const std::uint64_t largest = std::max({rays_total, image_total, fan_total, exr_total});
+  const std::uint64_t exr_total = (exr_term + (outputs.ground_truth ? recorder_term : 0)) * e.threads;
+  const std::uint64_t labels_total = (labels_term + (outputs.ground_truth ? 0 : recorder_term)) * e.threads;
+  const std::uint64_t largest = std::max({rays_total, image_total, fan_total, exr_total, labels_total});
   e.field = largest == rays_total ? "rays_per_beam" : largest == image_total ? "range_bins"
-            : largest == fan_total ? "--fan-height" : "--exr";
+            : largest == fan_total ? "--fan-height" : largest == exr_total ? "--exr" : "--labels";
   return e;
 }
 

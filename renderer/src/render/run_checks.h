@@ -35,7 +35,7 @@ void check_fan_size(const SonarDescription& d, const FrameOutputs& outputs);
 // layers, images and encoded files of a frame; shared, the ray pattern, the
 // fan mapping and the ray caster's copy of the cast geometry. `field` names
 // the input whose term is the largest ("rays_per_beam", "range_bins",
-// "--fan-height", "--exr"). `request`: the layers the run casts
+// "--fan-height", "--exr", "--labels"). `request`: the layers the run casts
 // (layer_request, with the ground truth's when it writes it).
 struct MemoryEstimate {
   std::uint64_t bytes = 0;

@@ -84,5 +84,44 @@ TEST(FrameProducts, TheReadmeTableIsTheTables) {
       << frame_products_markdown();
 }
 
+TEST(FrameFiles, TheReadmeTableOfAFramesFilesIsTheTables) {
+  std::ifstream in(std::string(SONAR_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in);
+  std::stringstream s;
+  s << in.rdbuf();
+  EXPECT_NE(s.str().find(frame_files_markdown()), std::string::npos)
+      << "README.md's rows of a frame's files differ from renderer/src/output/frame_products.cpp; they should read:\n"
+      << frame_files_markdown();
+}
+
+TEST(FrameFiles, NamesFollowTheOptionsAndAreToldApart) {
+  FrameOutputs o;
+  EXPECT_EQ(frame_file_names_of(7, o), std::vector<std::string>{"frame_000007.png"});
+  o.ground_truth = true;  // the ground truth is in the layer file
+  EXPECT_EQ(frame_file_names_of(7, o), (std::vector<std::string>{"frame_000007.png", "layers_000007.exr"}));
+  o = FrameOutputs{};
+  o.labels = true;
+  EXPECT_EQ(frame_file_names_of(1234567, o),
+            (std::vector<std::string>{"frame_1234567.png", "instances_1234567.png", "classes_1234567.png",
+                                      "shadows_1234567.png", "labels_1234567.json"}));
+  o.fan = true;
+  EXPECT_EQ(frame_file_names_of(0, o).size(), 9u);
+  // Every name is a frame file's, of its own row only; others are not.
+  std::set<std::string> names;
+  for (const FrameFileRule& r : frame_files()) {
+    const std::string n = frame_file_name(r.file, -3);
+    EXPECT_TRUE(is_frame_file_name(n)) << n;
+    EXPECT_TRUE(names.insert(n).second) << n;
+    EXPECT_EQ(&frame_file_rule(r.file), &r);
+  }
+  for (const char* other : {"fan_x_000001.png", "frame_000001.exr", "labels.json", "coco_polar.json", "manifest.json",
+                            "frame_.png", "poses_gt.csv", "instances_000001.png.tmp"})
+    EXPECT_FALSE(is_frame_file_name(other)) << other;
+  // The fan's height: as many rows as range bins unless given.
+  EXPECT_EQ(fan_rows(FrameOutputs{}, 512), 512);
+  o.fan_height = 300;
+  EXPECT_EQ(fan_rows(o, 512), 300);
+}
+
 }  // namespace
 }  // namespace sonar

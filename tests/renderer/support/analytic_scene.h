@@ -36,6 +36,27 @@ inline Mesh box(const Imath::V3d& lo, const Imath::V3d& hi, int material = -1) {
   return m;
 }
 
+// A sphere of radius r centred at c, as a UV sphere of `rings` x 2*rings
+// quads (outward): its facets stay within r (1 - cos(pi / (2 rings))) of the sphere.
+inline Mesh sphere(const Imath::V3d& c, double r, int rings = 48) {
+  Mesh m;
+  m.name = "sphere";
+  const int segments = 2 * rings;
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double polar = pi * i / rings, azimuth = 2 * pi * j / segments;
+      m.positions.push_back(c + Imath::V3d(std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth),
+                                           std::cos(polar)) * r);
+    }
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const auto at = [&](int a, int b) { return static_cast<std::uint32_t>(a * segments + (b % segments)); };
+      m.indices.insert(m.indices.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  return m;
+}
+
 // Pose at `position` looking along +x, pitched down by `tilt_rad`, then yawed.
 inline Pose pose_at(const Imath::V3d& position, double tilt_rad, double yaw_rad = 0.0, std::int64_t frame = 0) {
   Pose p;
