@@ -12,10 +12,10 @@ yaw, tilt and burial (sample_placement) and a reflectivity drawn around its kind
 a disc round the origin; and F sonar poses, each aimed at one of the objects (in turn) from a random
 aspect (the compass direction it is seen from), a slant range within the sonar's range window and a
 depression below the horizontal, with the object put off the fan's centre by a random share of the fan's
-half apertures. A pose aims at a point of the object's surface, never at empty space (a wreck's or a
-pipe's bounding box centre is inside its hollow): the first point of its mesh above the seabed that the
-line of sight through the centre of its bounding box (the part above the seabed) meets, coming from the
-sonar's side (aim "hit"); when that line meets none of it (it passes over a tyre's near side, through
+half apertures, and no other object between the sonar and the aim point. A pose aims at a point of the
+object's surface, never at empty space (a wreck's or a pipe's bounding box centre is inside its hollow):
+the first point of its mesh above the seabed that the line of sight through the centre of its bounding
+box (the part above the seabed) meets, coming from the sonar's side (aim "hit"); when that line meets none of it (it passes over a tyre's near side, through
 its hole, to the seabed; between a chain's links), the mesh's vertex above the seabed nearest the line
 (aim "vertex"). Every object whose aim point (the pose's for the object aimed at; for the others their
 surface point, the vertex above the seabed nearest their box centre) lies inside the fan (range window,
@@ -226,6 +226,12 @@ def aim_point(obj, mesh, direction):
     return [float(c) for c in vertices[int(np.argmin(off))]], "vertex"
 
 
+def _blocks(triangles, origin, direction, distance):
+    """Whether the ray from `origin` along `direction` meets `triangles` (above the seabed) within `distance`."""
+    hit = first_hit(triangles, origin, direction)
+    return hit is not None and sum((hit[k] - origin[k]) ** 2 for k in range(3)) < distance * distance
+
+
 def _pose(rng, sonar, objects, meshes, target, range_share=RANGE_SHARE, depression_deg=DEPRESSION_DEG):
     """A sonar pose aimed at objects[target]: (location, rotation, aspect, range, depression, aim point, how it
     was found), or None."""
@@ -251,6 +257,8 @@ def _pose(rng, sonar, objects, meshes, target, range_share=RANGE_SHARE, depressi
         rotation = [0.0, pitch, math.atan2(math.sin(yaw), math.cos(yaw))]
         if not inside_fan(sonar, polar(sonar, location, rotation, point)):
             continue
+        if any(_blocks(meshes[i][0], location, d, slant) for i in range(len(objects)) if i != target):
+            continue  # another object stands between the sonar and the aim point
         return location, rotation, aspect, slant, depression, point, how
     return None
 

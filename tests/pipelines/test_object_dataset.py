@@ -1,13 +1,15 @@
 """make_object_dataset.py's Blender-free parts: the plan (same seed, same scenes; every pose sees its object
-inside the fan, from within the range window, aimed at a point of the object's surface that nothing of the
-object hides from the sonar; the sonar clear of the objects), the split by scene, and the card's counts and
+inside the fan, from within the range window, aimed at a point of the object's surface that nothing (of it
+or of the other objects) hides from the sonar; the sonar clear of the objects), the split by scene, and the card's counts and
 the splits' COCO files on hand-made label files."""
 import json
 import math
 import pathlib
+import random
 import sys
 import tempfile
 import unittest
+from unittest import mock
 
 import numpy as np
 
@@ -114,9 +116,12 @@ class PlanTest(unittest.TestCase):
                 self.assertGreaterEqual(aim[2], -1e-12, where)  # above the seabed
                 self.assertLess(distance_to_mesh(aim, triangles), 1e-9, where)
                 hows.add(pose["aim_on"])
+                location = np.asarray(pose["location"])
+                for i, (_, others) in enumerate(meshes):  # no other object between the sonar and the aim point
+                    if i != pose["target"]:
+                        self.assertEqual(crossings(location, aim, others), 0, (where, scene["objects"][i]["kind"]))
                 if pose["aim_on"] == "hit":
                     # the first of the object's surface on the sonar's line of sight: nothing of it nearer
-                    location = np.asarray(pose["location"])
                     short = aim - (aim - location) / np.linalg.norm(aim - location) * 1e-6
                     self.assertEqual(crossings(location, short, triangles), 0, where)
                     # and on the line from the sonar through the centre of the object's box
@@ -150,6 +155,30 @@ class PlanTest(unittest.TestCase):
                 for b in scene["objects"][i + 1:]:
                     gap = math.dist(a["location"][:2], b["location"][:2]) - a["radius_m"] - b["radius_m"]
                     self.assertGreaterEqual(gap, 0.3 - 1e-9)
+
+
+class OcclusionTest(unittest.TestCase):
+    def test_no_pose_looks_through_another_object(self):
+        # A bottle beside a concrete block, 0.3 m between their footprints as scenes have them: the lines of
+        # sight to the bottle from behind the block pass through it.
+        rng = random.Random(2)
+        bottle, block = object_scenes._object(rng, "bottle", 0), object_scenes._object(rng, "concrete_block", 1)
+        gap = bottle[0]["radius_m"] + block[0]["radius_m"] + 0.3
+        objects, meshes = [], []
+        for (entry, (triangles, vertices)), xy in ((bottle, (0.0, 0.0)), (block, (gap, 0.0))):
+            entry["location"] = [xy[0], xy[1], 0.0]
+            objects.append(entry)
+            meshes.append((triangles + np.asarray(entry["location"]), vertices + np.asarray(entry["location"])))
+        _, block_triangles = world_mesh(objects[1])
+
+        def blocked(poses):
+            return sum(crossings(np.asarray(p[0]), np.asarray(p[5]), block_triangles) > 0 for p in poses)
+        poses = [object_scenes._pose(rng, SONAR, objects, meshes, 0) for _ in range(40)]
+        self.assertNotIn(None, poses)
+        self.assertEqual(blocked(poses), 0)
+        with mock.patch.object(object_scenes, "_blocks", lambda *a: False):  # the check has something to do
+            unchecked = [object_scenes._pose(rng, SONAR, objects, meshes, 0) for _ in range(40)]
+        self.assertGreater(blocked(unchecked), 0)
 
 
 class SplitTest(unittest.TestCase):
