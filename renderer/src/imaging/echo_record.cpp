@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <Imath/ImathMatrix.h>
 
@@ -12,7 +13,13 @@ void EchoRecorder::begin(int rows, int cols) {
   rows_ = rows;
   cols_ = cols;
   const std::size_t n = static_cast<std::size_t>(rows) * cols;
-  moments_.assign(n, Moments{});
+  if (objects_only_) {
+    moments_.clear();
+    weights_.assign(n, 0.0);
+  } else {
+    weights_.clear();
+    moments_.assign(n, Moments{});
+  }
   head_.assign(n, -1);
   slots_.clear();
 }
@@ -20,9 +27,14 @@ void EchoRecorder::begin(int rows, int cols) {
 void EchoRecorder::dominant_groups(const std::vector<std::uint16_t>& group_of_mesh, double min_share,
                                    std::uint16_t* out) const {
   const auto group = [&](const Slot& s) { return s.mesh < group_of_mesh.size() ? group_of_mesh[s.mesh] : 0; };
-  for (std::size_t i = 0; i < moments_.size(); ++i) {
+  for (std::size_t i = 0; i < head_.size(); ++i) {
     out[i] = 0;
-    if (!(moments_[i].weight > 0.0)) continue;
+    if (head_[i] < 0) continue;  // no echo
+    const Slot& first = slots_[static_cast<std::size_t>(head_[i])];
+    if (first.next < 0) {  // one mesh: all of the echo
+      out[i] = min_share <= 1.0 ? group(first) : 0;
+      continue;
+    }
     // A pixel holds few meshes: each group's weight is summed over the list.
     std::uint16_t best = 0;
     double best_weight = 0.0;
@@ -34,12 +46,13 @@ void EchoRecorder::dominant_groups(const std::vector<std::uint16_t>& group_of_me
         if (group(slots_[static_cast<std::size_t>(j)]) == g) weight += slots_[static_cast<std::size_t>(j)].weight;
       if (weight > best_weight || (weight == best_weight && g < best)) best = g, best_weight = weight;
     }
-    if (best != 0 && best_weight >= min_share * moments_[i].weight) out[i] = best;
+    if (best != 0 && best_weight >= min_share * weight(i)) out[i] = best;
   }
 }
 
 void EchoRecorder::finish(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d,
                           const Pose& pose, const std::vector<std::uint32_t>& object_ids, PixelTruth& out) const {
+  if (objects_only_) throw std::logic_error("EchoRecorder::finish: an objects-only recorder has no ground truth");
   const std::size_t n = moments_.size();
   out.rows = rows_;
   out.cols = cols_;

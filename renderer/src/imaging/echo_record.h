@@ -48,8 +48,18 @@ struct PixelTruth {
 
 class EchoRecorder {
  public:
+  // What the next frames record: everything (the ground truth), or only
+  // each pixel's echo weight per mesh (the labels' shares: objects_only).
+  void set_objects_only(bool objects_only) { objects_only_ = objects_only; }
+  bool objects_only() const { return objects_only_; }
   // Clears every pixel of a rows x cols image.
   void begin(int rows, int cols);
+  // Objects-only recorders: a contribution's weight and mesh.
+  void add_object(std::size_t pixel, std::uint32_t mesh, double weight) {
+    if (!(weight > 0.0)) return;
+    weights_[pixel] += weight;
+    add_to_object(pixel, mesh, weight);
+  }
   void add(std::size_t pixel, const Echo& e) {
     if (!(e.weight > 0.0)) return;
     Moments& m = moments_[pixel];
@@ -60,14 +70,14 @@ class EchoRecorder {
     add_to_object(pixel, e.mesh, e.weight);
   }
 
-  // The recorded frame's ground truth: `object_ids` maps each scene mesh to
+  // The recorded frame's ground truth (not for objects-only recorders): `object_ids` maps each scene mesh to
   // the id of its object (surface_id_of); `pattern` and `layers` (the rays
   // the frame cast) give the shadow.
   void finish(const RayPattern& pattern, const RayLayers& layers, const SonarDescription& d, const Pose& pose,
               const std::vector<std::uint32_t>& object_ids, PixelTruth& out) const;
 
   // Whether a pixel of the recorded frame holds an echo (some contribution of positive weight).
-  bool has_echo(std::size_t pixel) const { return moments_[pixel].weight > 0.0; }
+  bool has_echo(std::size_t pixel) const { return weight(pixel) > 0.0; }
   // Per pixel, the group of meshes (group_of_mesh[mesh]: e.g. a labelled
   // instance; 0 and meshes past its end: none) that gives at least
   // `min_share` of the pixel's echo, the heaviest on a tie of weights the
@@ -100,8 +110,12 @@ class EchoRecorder {
     slots_.push_back({mesh, -1, weight});
   }
 
+  double weight(std::size_t pixel) const { return objects_only_ ? weights_[pixel] : moments_[pixel].weight; }
+
+  bool objects_only_ = false;
   int rows_ = 0, cols_ = 0;
-  std::vector<Moments> moments_;
+  std::vector<Moments> moments_;  // not for objects-only recorders
+  std::vector<double> weights_;   // objects-only recorders: each pixel's echo weight
   std::vector<std::int32_t> head_;
   std::vector<Slot> slots_;
 };

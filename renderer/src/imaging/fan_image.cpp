@@ -119,10 +119,12 @@ void FanMapping::apply(const float* p, float* fan) const {
   }
 }
 
-void FanMapping::apply_nearest(const std::uint16_t* p, std::uint16_t* fan) const {
-  std::fill(fan, fan + static_cast<std::size_t>(width_) * height_, std::uint16_t{0});
+std::vector<FanMapping::NearestPixel> FanMapping::nearest_pixels() const {
+  std::vector<NearestPixel> out;
+  out.reserve(taps_.size());
   for (const Tap& t : taps_)
-    fan[t.pixel] = p[(t.row_t < 0.5f ? t.upper : t.lower) + (t.column_t < 0.5f ? 0u : t.next_column)];
+    out.push_back({t.pixel, (t.row_t < 0.5f ? t.upper : t.lower) + (t.column_t < 0.5f ? 0u : t.next_column)});
+  return out;
 }
 
 GrayImage make_fan_image(const std::vector<std::uint8_t>& polar, int rows, int cols,

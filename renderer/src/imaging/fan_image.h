@@ -70,10 +70,13 @@ class FanMapping {
   // The same bilinear view of a float polar image (rows x cols), not rounded,
   // into `fan` (height x width, row-major); pixels outside the fan get 0.
   void apply(const float* polar, float* fan) const;
-  // The view of a label mask (rows x cols): each fan pixel takes the value of
-  // its nearest polar pixel (the nearer of the two bilinear neighbours along
-  // each axis, the farther one on a tie), never a blend; pixels outside the fan get 0.
-  void apply_nearest(const std::uint16_t* polar, std::uint16_t* fan) const;
+  // For views of label masks, which are never blended: each fan pixel
+  // inside the fan with its nearest polar pixel (the nearer of the two
+  // bilinear neighbours along each axis, the farther one on a tie).
+  struct NearestPixel {
+    std::uint32_t fan, polar;
+  };
+  std::vector<NearestPixel> nearest_pixels() const;
 
   // Where fan pixels lie in the sonar's x-y plane: pixel centres are at
   // integer (x, y), x to the right, y down; (forward, port) are body x and y

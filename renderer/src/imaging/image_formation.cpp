@@ -35,14 +35,20 @@ void check_layout(const RayPattern& pattern, const RayLayers& layers) {
 
 // The one place where both schemes deposit a pixel's echo: `value` into
 // its sum and, when the run records echoes, the contribution where()
-// describes (called, and its echo worked out, only then). kRecord is
+// describes (called, and its echo worked out, only then; an objects-only
+// recorder takes the weight and the mesh alone). kRecord is
 // whether echoes are recorded: the run that records none compiles to the
 // plain sum.
 template <bool kRecord, class Where>
 inline void deposit_echo(std::vector<double>& sums, EchoRecorder* echoes, std::size_t pixel, double value,
                          const Where& where) {
   sums[pixel] += value;
-  if constexpr (kRecord) echoes->add(pixel, where().echo(value));
+  if constexpr (kRecord) {
+    if (echoes->objects_only())
+      echoes->add_object(pixel, where().mesh_of(), value);
+    else
+      echoes->add(pixel, where().echo(value));
+  }
 }
 
 // A contribution from one point: a ray's hit (or a part of an elevation
@@ -52,6 +58,7 @@ struct PointEcho {
   Imath::V3d dir{0.0, 0.0, 0.0};  // unit, body frame
   std::uint32_t mesh = 0;
   Echo echo(double value) const { return {value, elevation, 0.0, dir * range, mesh}; }
+  std::uint32_t mesh_of() const { return mesh; }
 };
 
 // Paper and stratified schemes (eq. 2-3): each hit adds w * C * L to the bin
@@ -163,6 +170,7 @@ struct SpanEcho {
   bool on_plane = false;
   double psi0 = 0.0, q = 0.0, side = 1.0, g0 = 0.0, g1 = 0.0;
   Imath::V2d axis{1.0, 0.0};
+  std::uint32_t mesh_of() const { return point.mesh; }
   Echo echo(double value) const {
     if (!on_plane) return point.echo(value);
     const double g = 0.5 * (g0 + g1);
@@ -249,9 +257,7 @@ class FootprintSplatter {
     }
     for (int col = 0; col < cols; ++col)
       close(runs[static_cast<std::size_t>(col)], column_axes[static_cast<std::size_t>(col)], beam_of(col));
-    if constexpr (!kRecord) {
-      if (pending_.n) flush();
-    }
+    if (pending_.n) flush();
   }
 
   // The depth jumps, in the order run() visits intervals.
@@ -465,20 +471,19 @@ class FootprintSplatter {
   }
 
   void add(int m, int beam, double value) {
-    if constexpr (!kRecord) {
-      if (pending_.n) flush();
-    }
+    if (pending_.n) flush();
     deposit_echo<kRecord>(*sums_, echoes_, pixel_of(m, beam), value, [this]() -> const SpanEcho& { return where_; });
   }
   std::size_t pixel_of(int m, int beam) const { return static_cast<std::size_t>(bin_row(m, M_)) * beams_ + beam; }
 
-  // Textured bins whose footprint means are still to take (runs that record
-  // no echoes): each bin's footprint, pixel and mass times the material's
-  // factor, in the order of their deposits. The means are taken together
-  // (FootprintFilter's batch average: the same values) and added to their
-  // pixels in that order when the buffer is full, when another texture's
-  // bin comes, before any other deposit and at the end of run(): every
-  // pixel's sum gets its additions in the same order as one by one.
+  // Textured bins whose footprint means are still to take: each bin's
+  // footprint, pixel and mass times the material's factor (and, when echoes
+  // are recorded, its echo but for the weight), in the order of their
+  // deposits. The means are taken together (FootprintFilter's batch average:
+  // the same values) and added to their pixels in that order when the buffer
+  // is full, when another texture's bin comes, before any other deposit and
+  // at the end of run(): every pixel's sum, and the recorder, get their
+  // additions in the same order as one by one.
   struct PendingBins {
     static constexpr std::size_t kSize = 64;
     const FootprintFilter* filter = nullptr;
@@ -487,11 +492,24 @@ class FootprintSplatter {
     std::size_t pixel[kSize];
     double mass[kSize];
     float mean[kSize];
+    Echo echo[kRecord ? kSize : 1];
+  };
+  // A deferred bin's echo, with its weight once known.
+  struct Deferred {
+    const Echo& e;
+    std::uint32_t mesh_of() const { return e.mesh; }
+    Echo echo(double value) const {
+      Echo out = e;
+      out.weight = value;
+      return out;
+    }
   };
   void flush() {
     PendingBins& p = pending_;
     p.filter->average(p.footprint, p.n, p.mean);
-    for (std::size_t k = 0; k < p.n; ++k) (*sums_)[p.pixel[k]] += p.mass[k] * p.mean[k];
+    for (std::size_t k = 0; k < p.n; ++k)
+      deposit_echo<kRecord>(*sums_, echoes_, p.pixel[k], p.mass[k] * p.mean[k],
+                            [&]() { return Deferred{p.echo[kRecord ? k : 0]}; });
     p.n = 0;
   }
   void defer(const FootprintFilter* filter, const FootprintFilter::Footprint& f, int m, int beam, double mass) {
@@ -500,6 +518,12 @@ class FootprintSplatter {
     p.filter = filter;
     p.footprint[p.n] = f;
     p.pixel[p.n] = pixel_of(m, beam);
+    if constexpr (kRecord) {
+      if (echoes_->objects_only())
+        p.echo[p.n].mesh = where_.point.mesh;
+      else
+        p.echo[p.n] = where_.echo(0.0);
+    }
     p.mass[p.n++] = mass;
     if (p.n == PendingBins::kSize) flush();
   }
@@ -567,8 +591,7 @@ class FootprintSplatter {
     }
     void deposit(FootprintSplatter& s, int m, int beam, double mass, double t0, double t1) const {
       const FootprintFilter::Footprint f = footprint(t0, t1);
-      if constexpr (kRecord) s.add(m, beam, mass * factor * filter->average(f.centre, f.a, f.b));
-      else s.defer(filter, f, m, beam, mass * factor);
+      s.defer(filter, f, m, beam, mass * factor);
     }
   };
 
@@ -643,7 +666,10 @@ class FootprintSplatter {
     const double rho = std::sqrt(u * u + v * v);
     if (!(rho > 0.0)) return;
     const double q = P.p / rho, K = kappa * rho;
-    if constexpr (kRecord) where_.on_plane = true, where_.psi0 = std::atan2(v, u), where_.q = q, where_.axis = axis;
+    if constexpr (kRecord) {
+      if (!echoes_->objects_only())
+        where_.on_plane = true, where_.psi0 = std::atan2(v, u), where_.q = q, where_.axis = axis;
+    }
     // (cos psi, sin psi) of a direction, renormalised so that the range of an
     // end, q / cos psi, and its |sin psi| agree exactly through G: near normal
     // incidence G is too steep to absorb the float rounding of directions.
@@ -921,7 +947,7 @@ class FootprintSplatter {
   const ReflectivityMaps* maps_;  // null: every interval takes its rays' reflectivity
   EchoRecorder* echoes_;          // null: no echo is recorded
   SpanEcho where_;                // what add() deposits comes from (kept only with echoes_)
-  PendingBins pending_;           // without echoes_: textured bins to deposit
+  PendingBins pending_;           // textured bins to deposit
   const int beams_, M_;
   const double rmin_, rmax_, bin_width_, bins_per_metre_;
   const double paper_density_;

@@ -40,7 +40,8 @@ ClassCatalogue load_class_catalogue(const std::string& path) {
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded()) throw InputError(path, "", "not JSON");
   if (!j.is_object() || !j.contains("classes") || !j["classes"].is_array())
-    throw InputError(path, "field classes", "a list of classes is needed ({\"classes\": [{\"id\": 1, \"name\": ...}]})");
+    throw InputError(path, "field classes",
+                     "a list of classes is needed ({\"classes\": [{\"id\": 1, \"name\": ...}]})");
   static const std::regex kName("[a-z][a-z0-9_]*");
   ClassCatalogue catalogue;
   catalogue.path = path;
@@ -55,7 +56,8 @@ ClassCatalogue load_class_catalogue(const std::string& path) {
         c["id"].get<std::int64_t>() > 65535)
       throw InputError(path, where + ".id", "must be an integer from 1 to 65535 (0 is the background)");
     if (!c.contains("name") || !c["name"].is_string() || !std::regex_match(c["name"].get<std::string>(), kName))
-      throw InputError(path, where + ".name", "must be a name of lower-case letters, digits and _, starting with a letter");
+      throw InputError(path, where + ".name",
+                       "must be a name of lower-case letters, digits and _, starting with a letter");
     const ObjectClass k{c["id"].get<int>(), c["name"].get<std::string>()};
     if (!ids.insert(k.id).second) throw InputError(path, where + ".id", "id " + std::to_string(k.id) + " given twice");
     if (!names.insert(k.name).second) throw InputError(path, where + ".name", "name '" + k.name + "' given twice");

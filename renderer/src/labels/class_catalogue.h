@@ -4,10 +4,9 @@
 // background, implicit). One definition, renderer/classes/sonar_classes.json,
 // installed as share/sonarsim/classes.json; `sonar-render --classes FILE`
 // reads another of the same format.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace sonar {
 
@@ -17,7 +16,7 @@ struct ObjectClass {
 };
 
 struct ClassCatalogue {
-  std::string path;  // where it was read from, for messages
+  std::string path;                  // where it was read from, for messages
   std::vector<ObjectClass> classes;  // in the file's order
   // The class named `name`, or null.
   const ObjectClass* find(const std::string& name) const;

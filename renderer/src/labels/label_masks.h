@@ -41,15 +41,17 @@ struct LabelMask {
 struct LabelMasks {
   LabelMask instances, classes, shadows;              // polar: range bins x beams
   LabelMask fan_instances, fan_classes, fan_shadows;  // with a fan only
-  std::vector<float> shadow_near;  // per polar pixel: the near range of its chosen gap (working memory)
+  // Working memory, per polar pixel: whether it holds an echo, the near range of its chosen gap.
+  std::vector<std::uint8_t> echo;
+  std::vector<float> shadow_near;
 };
 
 // The polar masks of a recorded frame. `layers.surface_id` holds each hit's
 // scene mesh (image formation's, before the layer file renames them).
 void label_polar(const EchoRecorder& echoes, const RayPattern& pattern, const RayLayers& layers,
                  const SonarDescription& d, const LabelTable& table, LabelMasks& out);
-// The fan masks, from the polar ones.
-void label_fan(const FanMapping& fan, LabelMasks& masks);
+// The fan masks, from the polar ones: `nearest` is fan.nearest_pixels().
+void label_fan(const FanMapping& fan, const std::vector<FanMapping::NearestPixel>& nearest, LabelMasks& masks);
 
 // One instance's pixels in a mask: count and box, COCO's [x, y, w, h] (x the
 // first column, y the first row, inclusive extents + 1).

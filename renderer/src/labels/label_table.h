@@ -3,10 +3,9 @@
 // 1..K in glTF node order (Scene::labelled), each with its class's category
 // id, and for each scene mesh the instance it belongs to.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "labels/class_catalogue.h"
 #include "scene/scene.h"
@@ -24,7 +23,7 @@ struct LabelledInstance {
 };
 
 struct LabelTable {
-  std::vector<LabelledInstance> instances;  // instances[i].id == i + 1
+  std::vector<LabelledInstance> instances;      // instances[i].id == i + 1
   std::vector<std::uint16_t> instance_of_mesh;  // per Scene::meshes entry, 0 = background
   // Index: instance id -> its category id (0 -> 0).
   std::vector<std::uint16_t> category_of_instance;

@@ -39,11 +39,14 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
   if (outputs_.labels) {
     if (!labels) throw std::logic_error("FrameRenderer: labels asked for without a label table");
     labels_ = labels;
+    if (fan_) fan_nearest_ = fan_->nearest_pixels();
   }
 }
 
 void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   EchoRecorder* echoes = records_echoes(outputs_) ? &b.echoes : nullptr;
+  // The labels alone need each pixel's echo weight per mesh, not the ground truth's moments.
+  b.echoes.set_objects_only(!outputs_.ground_truth);
   caster_.cast(pose, pattern_, request_, b.rays);
   if (refine_edges_) {
     // Footprint splatting is exact on planes; only the elevation intervals
@@ -64,7 +67,7 @@ void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   if (outputs_.ground_truth) b.echoes.finish(pattern_, b.rays, sonar_, pose, object_ids_, b.truth);
   if (labels_) {
     label_polar(b.echoes, pattern_, b.rays, sonar_, *labels_, b.labels);
-    if (fan_) label_fan(*fan_, b.labels);
+    if (fan_) label_fan(*fan_, fan_nearest_, b.labels);
   }
   if (speckle_)
     speckle_->apply(b.intensity, pattern_, b.rays, pose, b.final_image, b.speckle);

@@ -85,6 +85,7 @@ class FrameRenderer {
   std::unique_ptr<LayerWriter> layer_writer_;  // null unless layers are written
   std::unique_ptr<FanMapping> fan_;             // null unless fans are drawn
   const LabelTable* labels_ = nullptr;          // null unless labels are written
+  std::vector<FanMapping::NearestPixel> fan_nearest_;  // labels with fans only
   std::unique_ptr<SpeckleModel> speckle_;       // null unless noise.model = speckle
   std::vector<float> row_gains_;  // per image row: propagation loss (and TVG without speckle); empty: none
   // The beams' azimuth pattern on the intensity (none without a pattern, or

@@ -99,24 +99,26 @@ MemoryEstimate estimate_run_memory(const Scene& scene, const SonarDescription& d
   // Per thread: the ray layers; the image sums (double), intensity, final
   // values and pixels, the polar copy and its PNG; the fan and its PNG; the
   // EXR's float copy of the layers and images and its encoded file; the
-  // echo recorder of the ground truth and the labels (48 bytes of moments, a
-  // list head and about one 16-byte object slot a pixel); the ground truth's
+  // echo recorder of the ground truth and the labels (48 bytes of moments, or
+  // for the labels alone 8 of weight, a list head and about one 16-byte
+  // object slot a pixel); the ground truth's
   // 41 bytes a pixel, plus the shadow as floats for the EXR; the labels' three
-  // 16-bit masks and the shadows' 4-byte gap ranges a pixel, with their PNGs,
+  // 16-bit masks, an echo flag and the shadows' 4-byte gap ranges a pixel, with their PNGs,
   // and with a fan the three fan masks and their PNGs.
   const bool layers = writes_layers(outputs);
   const std::uint64_t ray_term = rays * bytes_per_ray(request);
   const std::uint64_t image_term = pixels * (8 + 4 + 4 + 1 + 1 + 1);
   const std::uint64_t fan_term = fan_pixels * 2;
-  const std::uint64_t recorder_term = records_echoes(outputs) ? pixels * (48 + 4 + 16) : 0;
+  const std::uint64_t recorder_term = outputs.ground_truth ? pixels * (48 + 4 + 16)
+                                      : records_echoes(outputs) ? pixels * (8 + 4 + 16) : 0;
   const std::uint64_t exr_term = (layers ? rays * (sizeof(float) + bytes_per_ray(request)) + pixels * 8 : 0) +
                                  (outputs.ground_truth ? pixels * (41 + 4) : 0);
-  const std::uint64_t labels_term = outputs.labels ? pixels * (3 * 2 + 4 + 2) + fan_pixels * (3 * 2 + 2) : 0;
+  const std::uint64_t labels_term = outputs.labels ? pixels * (3 * 2 + 1 + 4 + 2) + fan_pixels * (3 * 2 + 2) : 0;
   // Shared: the pattern (direction, elevation, weight, elevation interval a
-  // ray), the fan's taps (24 bytes a pixel), the caster's float vertices,
-  // indices and BVH (~112 bytes a triangle).
+  // ray), the fan's taps (24 bytes a pixel; the labels' nearest pixels 8
+  // more), the caster's float vertices, indices and BVH (~112 bytes a triangle).
   const std::uint64_t pattern_term = rays * (sizeof(Imath::V3f) + 4 * sizeof(float));
-  const std::uint64_t fan_taps = fan_pixels * 24;
+  const std::uint64_t fan_taps = fan_pixels * (outputs.labels ? 24 + 8 : 24);
   const std::uint64_t caster_term = triangles * 112;
   // The azimuth pattern's kernel (power and amplitude taps, shared) and its
   // per-thread row and no-echo mask.

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
@@ -43,7 +42,8 @@ TEST(ClassCatalogue, FaultsAreNamedByField) {
     return message_of([&] { load_class_catalogue(path); });
   };
   const std::string f = (test::process_temp_dir() / "c.json").string() + ": ";
-  EXPECT_EQ(error("[1]"), f + "field classes: a list of classes is needed ({\"classes\": [{\"id\": 1, \"name\": ...}]})");
+  EXPECT_EQ(error("[1]"),
+            f + "field classes: a list of classes is needed ({\"classes\": [{\"id\": 1, \"name\": ...}]})");
   EXPECT_EQ(error("{\"classes\": [{\"id\": 0, \"name\": \"a\"}]}"),
             f + "field classes[0].id: must be an integer from 1 to 65535 (0 is the background)");
   EXPECT_EQ(error("{\"classes\": [{\"id\": 65536, \"name\": \"a\"}]}"),
@@ -64,7 +64,8 @@ Scene scene_of(const std::vector<std::string>& classes) {
     Mesh m;
     m.node = static_cast<int>(i);
     if (!classes[i].empty()) {
-      s.labelled.push_back({m.node, "n" + std::to_string(i), classes[i], "nodes[" + std::to_string(i) + "].extras.sonar_class"});
+      s.labelled.push_back(
+          {m.node, "n" + std::to_string(i), classes[i], "nodes[" + std::to_string(i) + "].extras.sonar_class"});
       m.instance = static_cast<std::uint32_t>(s.labelled.size());
     }
     s.meshes.push_back(m);
@@ -89,9 +90,13 @@ TEST(LabelTable, InstancesInNodeOrderWithTheirCategories) {
 
 TEST(LabelTable, UnknownClassesAndScenesWithoutClassesAreErrorsNamingTheScene) {
   const ClassCatalogue c = load_class_catalogue(default_class_catalogue_path());
-  EXPECT_EQ(message_of([&] { make_label_table(scene_of({"", "", "", "barel"}), c, "scene.gltf"); }),
+  EXPECT_EQ(message_of([&] {
+              make_label_table(scene_of({"", "", "", "barel"}), c, "scene.gltf");
+            }),
             "scene.gltf: nodes[3].extras.sonar_class: unknown class 'barel' (" + c.path + ": " + c.names() + ")");
-  EXPECT_EQ(message_of([&] { make_label_table(scene_of({"", ""}), c, "scene.gltf"); }),
+  EXPECT_EQ(message_of([&] {
+              make_label_table(scene_of({"", ""}), c, "scene.gltf");
+            }),
             "scene.gltf: extras.sonar_class: no node has a class, so --labels has nothing to label (give objects a "
             "sonar_class)");
 }
@@ -99,7 +104,12 @@ TEST(LabelTable, UnknownClassesAndScenesWithoutClassesAreErrorsNamingTheScene) {
 TEST(EchoShares, AnInstanceNeedsHalfOfAPixelsEchoSummedOverItsMeshes) {
   EchoRecorder r;
   r.begin(1, 4);
-  const auto echo = [](double w, std::uint32_t mesh) { Echo e; e.weight = w; e.mesh = mesh; return e; };
+  const auto echo = [](double w, std::uint32_t mesh) {
+    Echo e;
+    e.weight = w;
+    e.mesh = mesh;
+    return e;
+  };
   // Pixel 0: instances 1 and 2 half each: the smaller id. Pixel 1: a third
   // (the seabed, mesh 0, has the rest): none. Pixel 2: instance 1's two
   // meshes (1 and 3) 2 of 3.5, more than instance 2's 1.5. Pixel 3: no echo.

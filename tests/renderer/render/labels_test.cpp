@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "imaging/fan_image.h"
@@ -85,8 +84,8 @@ const V3d kCentre(3.0, 0.4, 0.0);
 constexpr double kX0 = 2.5, kX1 = 2.7, kY0 = -0.6, kY1 = -0.2, kH = 0.2;
 
 Scene sphere_and_box() {
-  return labelled_scene({{test::sphere(kCentre, kR), "mine_sphere"},
-                         {test::box(V3d(kX0, kY0, -kH), V3d(kX1, kY1, kH)), "box"}});
+  return labelled_scene(
+      {{test::sphere(kCentre, kR), "mine_sphere"}, {test::box(V3d(kX0, kY0, -kH), V3d(kX1, kY1, kH)), "box"}});
 }
 
 TEST(Labels, SphereAndBoxMasksMatchTheirPolarExtents) {
@@ -118,7 +117,8 @@ TEST(Labels, SphereAndBoxMasksMatchTheirPolarExtents) {
     const double theta = beam_azimuth(d, b);
     const double delta = theta - theta_c;
     const auto [s_first, s_last] = bins_in_beam(inst, d, b, 1);
-    const double margin = 0.35 * d.azimuth_aperture_deg / d.beams * kDeg;  // a third of a beam: edge beams may go either way
+    const double margin =
+        0.35 * d.azimuth_aperture_deg / d.beams * kDeg;  // a third of a beam: edge beams may go either way
     if (std::abs(delta) < alpha - margin) {
       ++sphere_beams;
       const double rc = std::sqrt(kR * kR - std::pow(c * std::sin(delta), 2));
