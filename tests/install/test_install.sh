@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The install (cmake --install) and the .deb (cpack) of a build folder:
 #   - the programs run from the prefix and read the installed presets (a preset
-#     added there is listed), and render the installed example exactly as the
+#     added there is listed) and class catalogue (--labels takes its classes),
+#     and render the installed example exactly as the
 #     build folder's sonar-render does;
 #   - the add-on's zip is 0644 and records the installed sonar-render;
 #   - python3 -m textures runs from the installed package and finds the presets
@@ -16,7 +17,7 @@ build=$(cd "$1" && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
-unset SONAR_PRESET_DIR SONAR_RENDER
+unset SONAR_PRESET_DIR SONAR_CLASSES_FILE SONAR_RENDER
 # The sonar-render that add-on zip $1 records.
 recorded_renderer() {
   /usr/bin/python3 -c 'import json, sys, zipfile; print(json.loads(zipfile.ZipFile(sys.argv[1]).read("sonar_sim/installed.json"))["sonar_render"])' "$1"
@@ -24,7 +25,7 @@ recorded_renderer() {
 
 prefix=$tmp/prefix
 cmake --install "$build" --prefix "$prefix" >"$tmp/install.log" || { cat "$tmp/install.log"; fail "cmake --install"; }
-for f in bin/sonar-render bin/sonar-register share/sonarsim/presets/didson300.json \
+for f in bin/sonar-render bin/sonar-register share/sonarsim/presets/didson300.json share/sonarsim/classes.json \
          share/sonarsim/examples/default/scene.gltf share/sonarsim/blender/sonar_sim.zip \
          lib/python3/dist-packages/textures/__init__.py lib/python3/dist-packages/sonarsim/__init__.py \
          lib/python3/dist-packages/sonarsim/sonar_description.schema.json; do
@@ -36,6 +37,19 @@ sed 's/"name": *"[^"]*"/"name": "Installed only"/' "$prefix/share/sonarsim/prese
   >"$prefix/share/sonarsim/presets/zz_installed_only.json"
 "$prefix/bin/sonar-render" --list-presets | grep -q zz_installed_only || fail "installed presets not read"
 rm "$prefix/share/sonarsim/presets/zz_installed_only.json"
+
+# The installed class catalogue, not the source tree's: a scene whose class only it has renders with --labels.
+src=$(cd "$(dirname "$0")/../.." && pwd)
+cmp -s "$prefix/share/sonarsim/classes.json" "$src/renderer/classes/sonar_classes.json" ||
+  fail "share/sonarsim/classes.json is not renderer/classes/sonar_classes.json"
+sed -i 's/"barrel"/"installed_only"/' "$prefix/share/sonarsim/classes.json"
+mkdir "$tmp/classed"
+cp "$prefix/share/sonarsim/examples/default/"* "$tmp/classed/"
+/usr/bin/python3 -c 'import json, sys; p = sys.argv[1]; d = json.load(open(p))
+d["nodes"][1]["extras"] = {"sonar_class": "installed_only"}; json.dump(d, open(p, "w"))' "$tmp/classed/scene.gltf"
+"$prefix/bin/sonar-render" --input "$tmp/classed" --sonar didson300 --frames 0:1 --labels --out "$tmp/labelled" -q ||
+  fail "installed class catalogue not read"
+[ -e "$tmp/labelled/labels_000000.json" ] || fail "--labels wrote no labels"
 
 # Renders frames 0-2 of the example under $1 with renderer $2 into $3.
 render() {

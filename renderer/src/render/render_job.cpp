@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -94,33 +95,93 @@ std::vector<fs::path> coco_paths(const RenderSettings& settings) {
   return paths;
 }
 
-// The COCO files of a run whose frames have all landed, from their instance
-// masks read back one frame at a time (so that frames kept by --resume are
-// in them too), in increasing frame number.
-void write_coco_files(const RenderSettings& settings, const std::vector<const Pose*>& selected,
-                      const LabelTable& labels, const ClassCatalogue& classes) {
-  std::vector<std::int64_t> frames;
-  for (const Pose* p : selected) frames.push_back(p->frame);
-  std::sort(frames.begin(), frames.end());
-  std::vector<CocoCategory> categories;
-  for (const ObjectClass& c : classes.classes) categories.push_back({c.id, c.name});
-  const std::vector<int> category_of(labels.category_of_instance.begin(), labels.category_of_instance.end());
-  const std::vector<fs::path> paths = coco_paths(settings);
-  const FrameFile masks[] = {FrameFile::Instances, FrameFile::FanInstances};
-  const FrameFile images[] = {FrameFile::Polar, FrameFile::Fan};
-  for (std::size_t g = 0; g < paths.size(); ++g) {
-    const nlohmann::json info = {{"description", std::string("sonar-render labels, ") + (g ? "fan" : "polar") +
-                                                     " images (categories: the class catalogue; id 0 background)"},
-                                 {"version", SONAR_VERSION}};
-    CocoWriter writer(paths[g], info, categories, settings.overwrite || settings.resume);
-    for (const std::int64_t f : frames) {
-      const Gray16Image m = read_gray16_png(settings.out_dir / frame_file_name(masks[g], f));
-      const auto w = static_cast<std::uint32_t>(m.width), h = static_cast<std::uint32_t>(m.height);
-      writer.add_image(f, frame_file_name(images[g], f), w, h, annotations_from_instances(m.pixels, h, w, f, category_of));
+// The run's COCO files (output/coco_writer), written as frames land, in
+// increasing frame number: a frame's annotations (a few hundred bytes an
+// instance) wait until every frame before it is in; frames kept by --resume
+// are read back from their instance masks. Workers take frames in order, so
+// few wait: memory stays flat in the frame count. Not thread-safe (land()
+// under the run's landing lock).
+class CocoStream {
+ public:
+  CocoStream(const RenderSettings& settings, const std::vector<const Pose*>& selected,
+             const std::set<std::int64_t>& kept, const LabelTable& labels, const ClassCatalogue& classes)
+      : dir_(settings.out_dir), kept_(kept), category_of_(labels.category_of_instance.begin(),
+                                                          labels.category_of_instance.end()) {
+    for (const Pose* p : selected) frames_.push_back(p->frame);
+    std::sort(frames_.begin(), frames_.end());
+    std::vector<CocoCategory> categories;
+    for (const ObjectClass& c : classes.classes) categories.push_back({c.id, c.name});
+    const std::vector<fs::path> paths = coco_paths(settings);
+    for (std::size_t g = 0; g < paths.size(); ++g) {
+      const nlohmann::json info = {{"description", std::string("sonar-render labels, ") + (g ? "fan" : "polar") +
+                                                       " images (categories: the class catalogue; id 0 background)"},
+                                   {"version", SONAR_VERSION}};
+      writers_.push_back(
+          std::make_unique<CocoWriter>(paths[g], info, categories, settings.overwrite || settings.resume));
     }
-    writer.finish();
   }
-}
+
+  // A frame's annotations per geometry, from its instance masks (any thread).
+  struct Frame {
+    std::vector<std::uint32_t> width, height;
+    std::vector<std::vector<CocoAnnotation>> annotations;
+  };
+  Frame annotate(std::int64_t frame, const std::vector<const LabelMask*>& masks) const {
+    Frame f;
+    for (const LabelMask* m : masks) {
+      const auto w = static_cast<std::uint32_t>(m->width), h = static_cast<std::uint32_t>(m->height);
+      f.width.push_back(w);
+      f.height.push_back(h);
+      f.annotations.push_back(annotations_from_instances(m->values, h, w, frame, category_of_));
+    }
+    return f;
+  }
+
+  void land(std::int64_t frame, Frame f) {
+    ready_.emplace(frame, std::move(f));
+    drain();
+  }
+
+  void finish() {
+    drain();
+    if (next_ != frames_.size()) throw std::logic_error("CocoStream: a frame never landed");
+    for (const auto& w : writers_) w->finish();
+  }
+
+ private:
+  void drain() {
+    for (; next_ < frames_.size(); ++next_) {
+      const std::int64_t frame = frames_[next_];
+      auto it = ready_.find(frame);
+      if (it == ready_.end() && kept_.count(frame)) {
+        // Landed in an earlier run: its masks, read back.
+        std::vector<LabelMask> masks;
+        for (const FrameFile file : {FrameFile::Instances, FrameFile::FanInstances}) {
+          if (masks.size() == writers_.size()) break;
+          Gray16Image m = read_gray16_png(dir_ / frame_file_name(file, frame));
+          masks.push_back({m.width, m.height, std::move(m.pixels)});
+        }
+        std::vector<const LabelMask*> views;
+        for (const LabelMask& m : masks) views.push_back(&m);
+        it = ready_.emplace(frame, annotate(frame, views)).first;
+      }
+      if (it == ready_.end()) return;
+      const FrameFile images[] = {FrameFile::Polar, FrameFile::Fan};
+      for (std::size_t g = 0; g < writers_.size(); ++g)
+        writers_[g]->add_image(frame, frame_file_name(images[g], frame), it->second.width[g], it->second.height[g],
+                               it->second.annotations[g]);
+      ready_.erase(it);
+    }
+  }
+
+  fs::path dir_;
+  std::set<std::int64_t> kept_;
+  std::vector<int> category_of_;
+  std::vector<std::int64_t> frames_;  // sorted
+  std::size_t next_ = 0;              // frames_[next_] is the next to add
+  std::map<std::int64_t, Frame> ready_;
+  std::vector<std::unique_ptr<CocoWriter>> writers_;
+};
 
 // Everything the manifest says but its frames and state.
 nlohmann::json manifest_head(const Scene& scene, const SonarDescription& sonar, const RunInputs& inputs,
@@ -333,41 +394,61 @@ RenderReport run_render_job(const Scene& scene, const Trajectory& trajectory, co
   ManifestWriter manifest(manifest_path, head, entries);
   manifest.write(todo.empty());
 
+  std::set<std::int64_t> kept;
+  for (std::size_t i = 0; i < selected.size(); ++i)
+    if (!entries[i].is_null()) kept.insert(selected[i]->frame);
+  std::optional<CocoStream> coco;
+  if (labels) coco.emplace(settings, selected, kept, *labels, *settings.classes);
+
   tbb::task_arena arena(threads);
   tbb::enumerable_thread_specific<FrameBuffers> buffers;
   std::mutex landing;
   std::size_t done = selected.size() - todo.size();
   const auto stopped = [&] { return settings.stop && settings.stop->load() != 0; };
+  // Workers take the frames in order (so that the COCO files' frames wait little).
+  std::atomic<std::size_t> next{0};
   try {
     arena.execute([&] {
-      tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t k) {
-        if (stopped()) return;  // between frames: the one under way lands
-        const Pose& pose = *selected[todo[k]];
-        FrameBuffers& b = buffers.local();
-        renderer.render(pose, b);
-        renderer.write(pose, b, settings.out_dir);
-        nlohmann::json entry =
-            frame_entry(settings.out_dir, pose.frame, pose.time_s, frame_file_names_of(pose.frame, settings.outputs));
-        std::lock_guard<std::mutex> lock(landing);
-        manifest.land(todo[k], std::move(entry));
-        ++done;
-        if (progress) progress(done, selected.size());
-      });
+      tbb::parallel_for(0, workers, [&](int) {
+        // Between frames: the one under way lands.
+        for (std::size_t k; !stopped() && (k = next.fetch_add(1)) < todo.size();) {
+          const Pose& pose = *selected[todo[k]];
+          FrameBuffers& b = buffers.local();
+          renderer.render(pose, b);
+          renderer.write(pose, b, settings.out_dir);
+          nlohmann::json entry =
+              frame_entry(settings.out_dir, pose.frame, pose.time_s, frame_file_names_of(pose.frame, settings.outputs));
+          std::optional<CocoStream::Frame> annotated;
+          if (coco) {
+            std::vector<const LabelMask*> masks{&b.labels.instances};
+            if (settings.outputs.fan) masks.push_back(&b.labels.fan_instances);
+            annotated = coco->annotate(pose.frame, masks);
+          }
+          std::lock_guard<std::mutex> lock(landing);
+          manifest.land(todo[k], std::move(entry));
+          if (coco) coco->land(pose.frame, std::move(*annotated));
+          ++done;
+          if (progress) progress(done, selected.size());
+        }
+      }, tbb::simple_partitioner());
     });
   } catch (...) {
     manifest.write(false);  // what did land stays usable
+    coco.reset();           // its temporaries go
     remove_own_temp_files(settings.out_dir);
     throw;
   }
   const bool complete = done == selected.size();
   // The COCO files before the manifest says the run is complete.
-  if (complete && labels) try {
-      write_coco_files(settings, selected, *labels, *settings.classes);
+  if (complete && coco) try {
+      coco->finish();
     } catch (...) {
       manifest.write(false);
+      coco.reset();
       remove_own_temp_files(settings.out_dir);
       throw;
     }
+  coco.reset();
   manifest.write(complete);
   if (!complete) {
     remove_own_temp_files(settings.out_dir);

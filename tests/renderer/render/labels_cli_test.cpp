@@ -3,16 +3,14 @@
 // the option does not), the masks against the JSON and the COCO files, the
 // shards' merge, --overwrite and --resume, and the bad inputs: one line
 // naming the file and field, exit 1, nothing written.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "output/coco_writer.h"
 #include "support/cli_run.h"
@@ -93,10 +91,10 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
   EXPECT_EQ(manifest["labels"]["instances"][2],
             Json({{"id", 3}, {"node", 3}, {"name", "object_02"}, {"class", "tyre"}, {"category_id", 5}}));
   EXPECT_EQ(manifest["labels"]["classes"].size(), 14u);
-  EXPECT_EQ(manifest["frames"][0]["files"],
-            Json({"frame_000060.png", "fan_000060.png", "instances_000060.png", "classes_000060.png",
-                  "shadows_000060.png", "fan_instances_000060.png", "fan_classes_000060.png", "fan_shadows_000060.png",
-                  "labels_000060.json"}));
+  EXPECT_EQ(
+      manifest["frames"][0]["files"],
+      Json({"frame_000060.png", "fan_000060.png", "instances_000060.png", "classes_000060.png", "shadows_000060.png",
+            "fan_instances_000060.png", "fan_classes_000060.png", "fan_shadows_000060.png", "labels_000060.json"}));
   std::size_t annotated = 0;
   for (const char* geometry : {"polar", "fan"}) {
     const Json coco = Json::parse(bytes_of(out / (std::string("coco_") + geometry + "_frames_60-64.json")));
@@ -121,7 +119,8 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
           if (!id) continue;
           auto [it, fresh] = seen.try_emplace(id, std::array<int, 5>{0, x, y, x, y});
           auto& s = it->second;
-          ++s[0], s[1] = std::min(s[1], x), s[2] = std::min(s[2], y), s[3] = std::max(s[3], x), s[4] = std::max(s[4], y);
+          ++s[0], s[1] = std::min(s[1], x), s[2] = std::min(s[2], y), s[3] = std::max(s[3], x),
+                  s[4] = std::max(s[4], y);
           // The class mask is the category of the instance.
           EXPECT_EQ(cls[static_cast<std::size_t>(y) * w + x],
                     manifest["labels"]["instances"][id - 1]["category_id"].get<int>());
@@ -151,8 +150,10 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
         EXPECT_TRUE(found) << geometry << " " << f << " " << id;
       }
       for (const auto& [id, e] : in_json)
-        if (e["pixels"] == 0) EXPECT_TRUE(e["bbox"].is_null());
-        else EXPECT_TRUE(seen.count(id)) << id;
+        if (e["pixels"] == 0)
+          EXPECT_TRUE(e["bbox"].is_null());
+        else
+          EXPECT_TRUE(seen.count(id)) << id;
     }
   }
   EXPECT_GT(annotated, 8u);  // the frames see objects
@@ -189,7 +190,8 @@ TEST_F(LabelsCli, ShardsMergeIntoTheWholeRunsBytes) {
     ASSERT_EQ(run(args("shards", "--labels --fan --frames " + std::string(range))).exit_code, 0);
   const auto m = run("--merge-shards --out " + (dir_ / "shards").string() + " -q");
   ASSERT_EQ(m.exit_code, 0) << m.out;
-  for (const char* f : {"coco_polar.json", "coco_fan.json", "manifest.json", "labels_000063.json", "instances_000061.png"})
+  for (const char* f :
+       {"coco_polar.json", "coco_fan.json", "manifest.json", "labels_000063.json", "instances_000061.png"})
     EXPECT_EQ(bytes_of(dir_ / "shards" / f), bytes_of(dir_ / "whole" / f)) << f;
   // Merging again gives the same; --overwrite removes the COCO files and shards with the rest.
   EXPECT_EQ(run("--merge-shards --out " + (dir_ / "shards").string() + " -q").exit_code, 0);
