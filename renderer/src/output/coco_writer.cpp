@@ -206,19 +206,28 @@ std::vector<CocoAnnotation> annotations_from_instances(const std::vector<std::ui
     throw std::invalid_argument("an instance mask of " + std::to_string(instances.size()) + " pixels for " +
                                 std::to_string(height) + " x " + std::to_string(width));
   if (a == 0) return {};
-  // The mask down its columns (a transpose by tiles, which the cache takes
-  // better than reading down the columns of the row-major mask).
-  std::vector<std::uint16_t> down(a);
-  std::uint16_t top = 0;  // the highest instance id
+  // The columns with an instance's pixel and the highest instance id, in a
+  // pass along the rows; only those columns count (a run is placed by its
+  // position in the mask, and the background's runs are not kept).
+  std::vector<std::uint16_t> column_top(width, 0);
+  for (std::uint32_t r = 0; r < height; ++r) {
+    const std::uint16_t* row = instances.data() + static_cast<std::size_t>(r) * width;
+    for (std::uint32_t c = 0; c < width; ++c) column_top[c] = std::max(column_top[c], row[c]);
+  }
+  const std::uint16_t top = *std::max_element(column_top.begin(), column_top.end());  // the highest instance id
+  if (top == 0) return {};
+  std::uint32_t first = 0, last = width - 1;
+  while (column_top[first] == 0) ++first;
+  while (column_top[last] == 0) --last;
+  // Those columns of the mask down its columns (a transpose by tiles, which
+  // the cache takes better than reading down the columns of the row-major mask).
+  std::vector<std::uint16_t> down(static_cast<std::size_t>(last - first + 1) * height);
   constexpr std::uint32_t kTile = 32;
   for (std::uint32_t r0 = 0; r0 < height; r0 += kTile)
-    for (std::uint32_t c0 = 0; c0 < width; c0 += kTile)
+    for (std::uint32_t c0 = first; c0 <= last; c0 += kTile)
       for (std::uint32_t r = r0; r < std::min(height, r0 + kTile); ++r)
-        for (std::uint32_t c = c0; c < std::min(width, c0 + kTile); ++c) {
-          const std::uint16_t id = instances[static_cast<std::size_t>(r) * width + c];
-          down[static_cast<std::size_t>(c) * height + r] = id;
-          top = std::max(top, id);
-        }
+        for (std::uint32_t c = c0; c < std::min(last + 1, c0 + kTile); ++c)
+          down[static_cast<std::size_t>(c - first) * height + r] = instances[static_cast<std::size_t>(r) * width + c];
   // One pass down the columns, a run of equal values within a column at a
   // time, each instance's runs growing as they come (one that goes on into
   // the next column is joined to it).
@@ -230,8 +239,9 @@ std::vector<CocoAnnotation> annotations_from_instances(const std::vector<std::ui
   };
   std::vector<std::int32_t> slot(static_cast<std::size_t>(top) + 1, -1);
   std::vector<Instance> found;
-  for (std::uint32_t col = 0; col < width; ++col) {
-    const std::uint16_t* column = down.data() + static_cast<std::size_t>(col) * height;
+  for (std::uint32_t col = first; col <= last; ++col) {
+    if (column_top[col] == 0) continue;
+    const std::uint16_t* column = down.data() + static_cast<std::size_t>(col - first) * height;
     for (std::uint32_t row = 0; row < height;) {
       const std::uint16_t id = column[row];
       std::uint32_t next = row + 1;

@@ -39,8 +39,6 @@ void append(png_structp png, png_bytep data, png_size_t size) {
 
 void flush(png_structp) {}
 
-constexpr bool kBigEndianHost = __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__;
-
 class PngWriter final : public GrayImageWriter {
  public:
   explicit PngWriter(PngCompression compression) : compression_(compression) {}
@@ -63,14 +61,17 @@ class PngWriter final : public GrayImageWriter {
       throw OutputError(path.string() + ": image size does not match its pixel buffer");
     const std::size_t width = static_cast<std::size_t>(image.width);
     write_file_atomically(path, encode(path, image.width, image.height, 16, [&](int row, std::vector<png_byte>& out) {
-      // PNG's samples are big-endian, whatever the host.
-      out.resize(2 * width);
-      const std::uint16_t* v = image.pixels + static_cast<std::size_t>(row) * width;
-      for (std::size_t x = 0; x < width; ++x) {
-        const std::uint16_t big = kBigEndianHost ? v[x] : static_cast<std::uint16_t>(v[x] << 8 | v[x] >> 8);
-        std::memcpy(out.data() + 2 * x, &big, 2);
+      // PNG's samples are big-endian, whatever the host. Through locals (the
+      // stores could alias the captured ones), so that the loop is vectorised.
+      const std::size_t n = width;
+      out.resize(2 * n);
+      const std::uint16_t* v = image.pixels + static_cast<std::size_t>(row) * n;
+      png_byte* o = out.data();
+      for (std::size_t x = 0; x < n; ++x) {
+        o[2 * x] = static_cast<png_byte>(v[x] >> 8);
+        o[2 * x + 1] = static_cast<png_byte>(v[x] & 0xff);
       }
-      return static_cast<const png_byte*>(out.data());
+      return static_cast<const png_byte*>(o);
     }));
   }
 
