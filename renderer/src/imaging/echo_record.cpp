@@ -31,8 +31,9 @@ void EchoRecorder::dominant_groups(const std::vector<std::uint16_t>& group_of_me
     out[i] = 0;
     if (head_[i] < 0) continue;  // no echo
     const Slot& first = slots_[static_cast<std::size_t>(head_[i])];
-    if (first.next < 0) {  // one mesh: all of the echo
-      out[i] = min_share <= 1.0 ? group(first) : 0;
+    if (first.next < 0) {  // one mesh: all of the echo, or with kept meshes only, the rest the background's
+      const std::uint16_t g = group(first);
+      if (g != 0 && first.weight >= min_share * weight(i)) out[i] = g;
       continue;
     }
     // A pixel holds few meshes: each group's weight is summed over the list.

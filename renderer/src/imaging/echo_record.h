@@ -49,8 +49,14 @@ struct PixelTruth {
 class EchoRecorder {
  public:
   // What the next frames record: everything (the ground truth), or only
-  // each pixel's echo weight per mesh (the labels' shares: objects_only).
-  void set_objects_only(bool objects_only) { objects_only_ = objects_only; }
+  // each pixel's echo weight and its weight per mesh (the labels' shares:
+  // objects_only); given `group_of_mesh` (kept by the caller), the weight per
+  // mesh of the meshes in a group only (group_of_mesh[mesh] != 0: a labelled
+  // instance's), the others' counting in the pixel's weight alone.
+  void set_objects_only(bool objects_only, const std::vector<std::uint16_t>* group_of_mesh = nullptr) {
+    objects_only_ = objects_only;
+    kept_ = objects_only ? group_of_mesh : nullptr;
+  }
   bool objects_only() const { return objects_only_; }
   // Clears every pixel of a rows x cols image.
   void begin(int rows, int cols);
@@ -58,6 +64,7 @@ class EchoRecorder {
   void add_object(std::size_t pixel, std::uint32_t mesh, double weight) {
     if (!(weight > 0.0)) return;
     weights_[pixel] += weight;
+    if (kept_ && (mesh >= kept_->size() || (*kept_)[mesh] == 0)) return;  // the background's: its weight alone
     add_to_object(pixel, mesh, weight);
   }
   void add(std::size_t pixel, const Echo& e) {
@@ -82,6 +89,7 @@ class EchoRecorder {
   // instance; 0 and meshes past its end: none) that gives at least
   // `min_share` of the pixel's echo, the heaviest on a tie of weights the
   // smaller; 0 where none does or the pixel has no echo. `out` has rows x cols values.
+  // When set_objects_only was given groups, these must be the same.
   void dominant_groups(const std::vector<std::uint16_t>& group_of_mesh, double min_share, std::uint16_t* out) const;
 
  private:
@@ -113,6 +121,7 @@ class EchoRecorder {
   double weight(std::size_t pixel) const { return objects_only_ ? weights_[pixel] : moments_[pixel].weight; }
 
   bool objects_only_ = false;
+  const std::vector<std::uint16_t>* kept_ = nullptr;  // objects-only: the meshes with a list of weights
   int rows_ = 0, cols_ = 0;
   std::vector<Moments> moments_;  // not for objects-only recorders
   std::vector<double> weights_;   // objects-only recorders: each pixel's echo weight

@@ -45,8 +45,9 @@ FrameRenderer::FrameRenderer(const Scene& scene, const SonarDescription& sonar, 
 
 void FrameRenderer::render(const Pose& pose, FrameBuffers& b) const {
   EchoRecorder* echoes = records_echoes(outputs_) ? &b.echoes : nullptr;
-  // The labels alone need each pixel's echo weight per mesh, not the ground truth's moments.
-  b.echoes.set_objects_only(!outputs_.ground_truth);
+  // The labels alone need each pixel's echo weight and that of the labelled
+  // instances' meshes, not the ground truth's moments.
+  b.echoes.set_objects_only(!outputs_.ground_truth, labels_ ? &labels_->instance_of_mesh : nullptr);
   caster_.cast(pose, pattern_, request_, b.rays);
   if (refine_edges_) {
     // Footprint splatting is exact on planes; only the elevation intervals
