@@ -99,8 +99,10 @@ def object_classes(objects):
 
 
 def _json_layout(text, gltf):
-    """The (indent, separators) with which json.dumps gives back the exporter's text exactly (None: none does)."""
-    for indent, separators in ((4, (",", " : ")), (None, (",", ":")), (2, (",", ": ")), (4, (",", ": "))):
+    """The (indent, separators) with which json.dumps gives back the exporter's text exactly (None: none does).
+    Blender 3.4's exporter writes 4 spaces and " : ", 4.3's a tab and ":" (its io/exp/export.py)."""
+    for indent, separators in ((4, (",", " : ")), ("\t", (",", ":")), (None, (",", ":")), (2, (",", ": ")),
+                               (4, (",", ": "))):
         if json.dumps(gltf, indent=indent, separators=separators) + "\n" == text:
             return indent, separators
     return None
