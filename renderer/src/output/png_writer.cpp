@@ -108,11 +108,14 @@ class PngWriter final : public GrayImageWriter {
     else if (depth == 8)
       png_set_compression_strategy(png, Z_HUFFMAN_ONLY);
     else {
-      // Masks: zlib's run-length coding, with its smaller buffers (memory
-      // level 4), which on 257 x 512 fan masks take 0.3 ms where the
-      // default level 8's take 0.42, for files 8 % smaller.
-      png_set_compression_strategy(png, Z_RLE);
-      png_set_compression_mem_level(png, 4);
+      // Masks (mostly zeros in long runs): zlib's fastest matching (level 1)
+      // with its smaller buffers (memory level 3). On the 1 800 masks of
+      // scripts/bench_labels.sh's run (polar 96 x 512, fan 257 x 512) it
+      // executes 15 % fewer instructions than run-length coding (Z_RLE,
+      // memory level 4) for files 25 % smaller: the samples of an instance,
+      // 00 vv, repeat at a distance of two bytes, which Z_RLE does not see.
+      png_set_compression_level(png, 1);
+      png_set_compression_mem_level(png, 3);
     }
     png_write_info(png, info);
     for (int r = 0; r < height; ++r) png_write_row(png, row(r, scratch));
