@@ -361,11 +361,11 @@ def _font(size):
     return ImageFont.load_default()
 
 
-def fan_window(images_dir, fan_image):
-    """The fan image cropped to the rows of the range window (the renderer draws it from the sonar)."""
+def fan_window(geometry, fan_image):
+    """The fan image cropped to the rows of the range window (the renderer draws it from the sonar);
+    `geometry` the run's SonarGeometry (its sonar.json)."""
     import numpy as np
 
-    geometry = sonarsim.SonarGeometry(sonarsim.read_sonar_json(images_dir / "sonar.json"))
     rows = np.nonzero(geometry.fan(fan_image.height).mask().any(axis=1))[0]
     return fan_image.crop((0, max(int(rows[0]) - 2, 0), fan_image.width, min(int(rows[-1]) + 3, fan_image.height)))
 
@@ -378,17 +378,19 @@ def compose(overview_path, images_dir):
 
     overview = Image.open(overview_path).convert("RGB")
     panels, title, gap = [], 34, 16
+    geometry = sonarsim.SonarGeometry(sonarsim.read_sonar_json(images_dir / "sonar.json"))
+    title_font, label_font = _font(24), _font(18)
     for t in TARGETS:
         frame = FRAME_OF[t.letter]
-        fan_image = fan_window(images_dir, Image.open(images_dir / f"fan_{frame:06d}.png").convert("L"))
+        fan_image = fan_window(geometry, Image.open(images_dir / f"fan_{frame:06d}.png").convert("L"))
         polar = Image.open(images_dir / f"frame_{frame:06d}.png").convert("L")
         polar = polar.resize((polar.width * 2, fan_image.height), Image.LANCZOS)
         panel = Image.new("RGB", (fan_image.width + 10 + polar.width, title + fan_image.height), "white")
         panel.paste(fan_image.convert("RGB"), (0, title))
         panel.paste(polar.convert("RGB"), (fan_image.width + 10, title))
         draw = ImageDraw.Draw(panel)
-        draw.text((4, 4), f"{t.letter}: {t.kind}", fill="black", font=_font(24))
-        draw.text((fan_image.width + 14, 8), "polar", fill="black", font=_font(18))
+        draw.text((4, 4), f"{t.letter}: {t.kind}", fill="black", font=title_font)
+        draw.text((fan_image.width + 14, 8), "polar", fill="black", font=label_font)
         panels.append(panel)
     row_width = sum(p.width for p in panels) + gap * (len(panels) - 1)
     overview = overview.resize((row_width, round(overview.height * row_width / overview.width)), Image.LANCZOS)
