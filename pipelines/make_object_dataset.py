@@ -41,7 +41,7 @@ from blender_addon.core import objects as library
 SPLITS = ("train", "val", "test")
 PLAN, CARD, CARD_JSON = "plan.json", "dataset_card.md", "dataset.json"
 BLENDER_BATCH = 20  # scenes per Blender start
-GEOMETRIES = {"polar": ("coco_polar.json", "frame_"), "fan": ("coco_fan.json", "fan_")}
+GEOMETRIES = {"polar": "coco_polar.json", "fan": "coco_fan.json"}  # a scene's COCO file of each geometry
 
 
 def split_fractions(text):
@@ -171,7 +171,7 @@ def write_split_coco(out, plan, split, geometry):
     """coco/<split>_<geometry>.json: the COCO files of the split's scenes as one, written image by image (two
     passes over the scenes: images, then annotations), so memory stays flat in the frame count. Image ids run
     1, 2, ... over the split; file_name is relative to OUT; each image names its scene and frame."""
-    coco_name, _prefix = GEOMETRIES[geometry]
+    coco_name = GEOMETRIES[geometry]
     scenes = [s for s in plan["scenes"] if s["split"] == split]
     target = pathlib.Path(out) / "coco" / f"{split}_{geometry}.json"
     target.parent.mkdir(parents=True, exist_ok=True)
