@@ -185,10 +185,14 @@ class Dataset:
     def boxes(self, frame, fan=False):
         """The frame's instances with pixels in that geometry: [{"id", "node", "name", "class", "category_id",
         "pixels", "bbox": [x, y, w, h]}] (x the first column, y the first row, w and h in pixels: COCO's convention)."""
+        return self._boxes(frame, self.labels(frame), fan)
+
+    def _boxes(self, frame, labels, fan):
+        """boxes() of the frame's labels already read (`labels`: labels(frame))."""
         geometry = "fan" if fan else "polar"
         path = self.path(frame, "labels")
         out = []
-        for k, entry in enumerate(self.labels(frame)["instances"]):
+        for k, entry in enumerate(labels["instances"]):
             if geometry not in entry:
                 raise DatasetError(path, f"field instances[{k}].fan", "missing (render with --labels --fan)")
             if entry[geometry]["pixels"] > 0:
@@ -270,11 +274,11 @@ class Dataset:
 
     def frame_labels(self, frame, fan=False):
         """{"instances", "classes", "shadows": masks, "boxes": boxes()}, and the same as fan_* with fan=True."""
-        out = {}
+        out, labels = {}, self.labels(frame)  # one read of the labels file for both geometries
         for prefix, in_fan in (("", False), ("fan_", True)) if fan else (("", False),):
             for kind in _labels.MASKS:
                 out[prefix + kind] = self._mask(frame, kind, in_fan)
-            out[prefix + "boxes"] = self.boxes(frame, in_fan)
+            out[prefix + "boxes"] = self._boxes(frame, labels, in_fan)
         return out
 
     def __getitem__(self, index):
