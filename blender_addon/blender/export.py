@@ -12,13 +12,12 @@ afterwards instead, in the exporter's own layout; a scene without classes keeps 
 """
 import contextlib
 import json
-import os
 import pathlib
 import re
 
 import bpy
 
-from ..core import SonarError, export_folder, sonar_description
+from ..core import SonarError, export_folder, sonar_description, sonarsim
 from . import sonar as sonar_mod
 from . import trajectory
 
@@ -125,9 +124,7 @@ def write_node_classes(path, classes):
     missing = sorted(set(classes) - set(found))
     if missing:
         raise SonarError(f"object {missing[0]!r}: the glTF exporter wrote no node of that name for its class")
-    tmp = path.with_name(f".{path.name}.classes")
-    tmp.write_text(json.dumps(gltf, indent=layout[0], separators=layout[1]) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    sonarsim.atomic.write_atomically(path, json.dumps(gltf, indent=layout[0], separators=layout[1]) + "\n")
 
 
 def export_dataset(context, folder, sonar=None, overwrite=False, frames=None):

@@ -20,6 +20,7 @@ except ImportError:
 # What the add-on shares with the pipelines: the presets, finding and running the renderer, atomic writes.
 importlib.import_module(".presets", sonarsim.__name__)
 importlib.import_module(".programs", sonarsim.__name__)
+importlib.import_module(".atomic", sonarsim.__name__)
 
 
 class SonarError(Exception):
