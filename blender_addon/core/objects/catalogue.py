@@ -6,11 +6,10 @@ Reflectivity is the renderer's C in [0, 1] (the red of the base colour; a sand s
 it follows the material's acoustic impedance contrast with water -- steel and concrete echo strongly,
 glass and rock a little less, wood and rubber, whose impedance is close to water's, weakly.
 """
-import json
 import math
-import pathlib
 from dataclasses import dataclass, field
 
+from .. import sonarsim
 from . import assemblies, hulls, lathed, misc
 
 # The class catalogue's names for the library's kinds, when the catalogue file cannot be read (it is
@@ -335,23 +334,19 @@ KINDS = {k.name: k for k in [
 
 
 def catalogue_path():
-    here = pathlib.Path(__file__).resolve()
-    for candidate in (here.parents[2] / "classes.json",  # the installed add-on's copy
-                      here.parents[3] / "renderer" / "classes" / "sonar_classes.json"):
-        if candidate.is_file():
-            return candidate
-    return None
+    """The class catalogue file where sonarsim.labels looks for it (the installed add-on's copy, the checkout's
+    renderer/classes/sonar_classes.json), or None."""
+    return next((p for p in sonarsim.labels.catalogue_paths() if p.is_file()), None)
 
 
 def class_names():
-    """The class catalogue's names (the file when there is one, else FALLBACK_CLASS_NAMES)."""
+    """The class catalogue's names, by id (the file when there is one, else FALLBACK_CLASS_NAMES)."""
     path = catalogue_path()
     if path is None:
         return FALLBACK_CLASS_NAMES
     try:
-        data = json.loads(path.read_text())
-        return tuple(c["name"] for c in data["classes"])
-    except (OSError, ValueError, KeyError, TypeError) as error:
+        return tuple(sonarsim.labels.class_catalogue(path).values())
+    except sonarsim.DatasetError as error:
         raise ValueError(f"{path}: classes: cannot read the class catalogue ({error})") from None
 
 
