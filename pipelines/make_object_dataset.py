@@ -159,12 +159,8 @@ def find_renderer(explicit):
 
 
 def _load_json(path):
-    try:
-        return json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise SonarError(f"{path}: {error.strerror}") from None
-    except ValueError as error:
-        raise SonarError(f"{path}: not JSON: {error}") from None
+    with reported():
+        return sonarsim.errors.read_json(path)
 
 
 def write_split_coco(out, plan, split, geometry):
