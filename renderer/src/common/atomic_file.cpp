@@ -45,12 +45,17 @@ std::size_t remove_temps_if(const fs::path& dir, F&& remove_it) {
 
 }  // namespace
 
-void write_atomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+fs::path temporary_path(const fs::path& path) {
   static std::atomic<unsigned long> counter{0};
   fs::path tmp = path;
   // Keep the extension last: image libraries choose the codec from it.
   tmp.replace_filename("." + path.stem().string() + ".tmp-" + host_name() + "-" + std::to_string(::getpid()) + "-" +
                        std::to_string(counter++) + path.extension().string());
+  return tmp;
+}
+
+void write_atomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  const fs::path tmp = temporary_path(path);
   try {
     write(tmp);
   } catch (...) {

@@ -10,6 +10,10 @@
 
 namespace sonar {
 
+// A fresh temporary name for `path` (the next one write_atomically would use),
+// which parse_temp_name and remove_stale_temp_files recognise.
+std::filesystem::path temporary_path(const std::filesystem::path& path);
+
 // Calls write(tmp_path) and renames tmp_path to path when it returns. If write
 // throws, the temporary is removed and the exception propagates. Throws
 // OutputError if the rename fails.

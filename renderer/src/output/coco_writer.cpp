@@ -33,22 +33,6 @@ std::uint64_t sum(const std::vector<std::uint32_t>& counts) {
   return s;
 }
 
-// A fresh name for a temporary file of `path`, as write_atomically gives
-// them (so that remove_stale_temp_files knows it): the only way atomic_file
-// hands one out is to a writing function, which here stops at once.
-fs::path temporary_name(const fs::path& path) {
-  struct Named {};
-  fs::path name;
-  try {
-    write_atomically(path, [&](const fs::path& tmp) {
-      name = tmp;
-      throw Named{};
-    });
-  } catch (const Named&) {
-  }
-  return name;
-}
-
 std::string quoted(const std::string& s) { return json(s).dump(); }
 
 std::string category_line(const CocoCategory& c) {
@@ -304,8 +288,8 @@ CocoWriter::CocoWriter(const fs::path& path, const json& info, std::vector<CocoC
     throw std::invalid_argument(path.string() + ": category " + std::to_string(*twin) + ": id given twice");
   const std::string header = header_text(info, categories);  // before any file: dump() may throw (bad UTF-8)
   check_not_there();
-  images_tmp_ = temporary_name(path_);
-  annotations_tmp_ = temporary_name(path_);
+  images_tmp_ = temporary_path(path_);
+  annotations_tmp_ = temporary_path(path_);
   images_out_.open(images_tmp_, std::ios::binary | std::ios::trunc);
   if (images_out_) annotations_out_.open(annotations_tmp_, std::ios::binary | std::ios::trunc);
   if (!images_out_ || !annotations_out_) {
