@@ -12,12 +12,14 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "support/file_bytes.h"
 #include "writer_test_support.h"
 
 namespace sonar {
 namespace {
 
 namespace fs = std::filesystem;
+using sonar::test::file_bytes;
 using nlohmann::json;
 using Counts = std::vector<std::uint32_t>;
 
@@ -41,12 +43,6 @@ std::vector<std::uint8_t> column_of_runs(const Counts& runs) {
   return m;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
@@ -308,7 +304,7 @@ TEST_F(CocoFiles, TheTextIsTheDocumentedFormat) {
       "{\"id\": 589827, \"image_id\": 9, \"category_id\": 2, \"bbox\": [1.0, 2.0, 1.0, 1.0], \"area\": 1, "
       "\"segmentation\": {\"size\": [3, 4], \"counts\": \"516\"}, \"iscrowd\": 0}\n"
       "]}\n";
-  EXPECT_EQ(read_text(path), expected);
+  EXPECT_EQ(file_bytes(path), expected);
   EXPECT_EQ(entries(dir_), std::set<std::string>{"coco_polar.json"});  // no temporary left
 }
 
@@ -316,15 +312,15 @@ TEST_F(CocoFiles, AnEmptyDatasetIsValidJson) {
   const fs::path path = dir_ / "coco_fan.json";
   CocoWriter writer(path, json::object(), {});
   writer.finish();
-  EXPECT_EQ(read_text(path), "{\"info\": {},\n\"categories\": [\n],\n\"images\": [\n],\n\"annotations\": [\n]}\n");
-  const json doc = json::parse(read_text(path));
+  EXPECT_EQ(file_bytes(path), "{\"info\": {},\n\"categories\": [\n],\n\"images\": [\n],\n\"annotations\": [\n]}\n");
+  const json doc = json::parse(file_bytes(path));
   EXPECT_TRUE(doc["images"].is_array() && doc["images"].empty());
 }
 
 TEST_F(CocoFiles, TheFileParsesWithTheFieldsAndTypesCocoReadersExpectAndItsMasksDecode) {
   const fs::path path = dir_ / "coco_polar.json";
   write_frames(path, 0, 12);
-  const json doc = json::parse(read_text(path));
+  const json doc = json::parse(file_bytes(path));
   ASSERT_TRUE(doc.is_object());
   for (const char* key : {"info", "images", "annotations", "categories"}) EXPECT_TRUE(doc.contains(key)) << key;
   EXPECT_EQ(doc["info"], kInfo);
@@ -375,7 +371,7 @@ TEST_F(CocoFiles, ABackslashInTheCountsIsEscapedAndReadBack) {
   const RleMask m = rle_encode(column_of_runs({44, 1}).data(), 45, 1);  // "\1" then "1"
   writer.add_image(0, "f.png", 1, 45, {{1, 1, {0, 44, 1, 1}, 1, m}});
   writer.finish();
-  const std::string text = read_text(path);
+  const std::string text = file_bytes(path);
   EXPECT_NE(text.find("\"counts\": \"\\\\11\""), std::string::npos) << text;
   EXPECT_EQ(json::parse(text)["annotations"][0]["segmentation"]["counts"], "\\11");
 }
@@ -405,7 +401,7 @@ TEST_F(CocoFiles, AnExistingFileIsReplacedOnlyWhenAsked) {
   const fs::path path = dir_ / "coco_polar.json";
   write_text(path, "earlier");
   testing::expect_output_error_naming(path, [&] { CocoWriter writer(path, kInfo, kCategories); });
-  EXPECT_EQ(read_text(path), "earlier");
+  EXPECT_EQ(file_bytes(path), "earlier");
   {
     CocoWriter writer(dir_ / "other.json", kInfo, kCategories);
     writer.add_image(0, "f.png", 2, 2, {});
@@ -414,10 +410,10 @@ TEST_F(CocoFiles, AnExistingFileIsReplacedOnlyWhenAsked) {
     EXPECT_THROW(writer.finish(), std::logic_error);
   }
   EXPECT_EQ(entries(dir_), std::set<std::string>{"other.json"});
-  EXPECT_EQ(read_text(dir_ / "other.json"), "earlier");
+  EXPECT_EQ(file_bytes(dir_ / "other.json"), "earlier");
   CocoWriter writer(dir_ / "other.json", kInfo, kCategories, true);
   writer.finish();
-  EXPECT_EQ(json::parse(read_text(dir_ / "other.json"))["info"], kInfo);
+  EXPECT_EQ(json::parse(file_bytes(dir_ / "other.json"))["info"], kInfo);
 }
 
 TEST_F(CocoFiles, WrongImagesAndAnnotationsAreRefusedAndLeaveTheFileAsItWas) {
@@ -455,7 +451,7 @@ TEST_F(CocoFiles, WrongImagesAndAnnotationsAreRefusedAndLeaveTheFileAsItWas) {
   refused(5, {{10, 2, {0, 0, 4, 3}, 6, m}, {10, 2, {0, 0, 4, 3}, 6, m}}, "annotation ids must increase");
   writer.add_image(5, "b.png", 4, 3, {});
   writer.finish();
-  EXPECT_EQ(read_text(path), read_text(good));
+  EXPECT_EQ(file_bytes(path), file_bytes(good));
 }
 
 TEST_F(CocoFiles, ADiskThatFillsUpLeavesNothing) {
@@ -492,10 +488,10 @@ TEST_F(CocoFiles, ShardsMergeIntoTheBytesOfOneWholeWriter) {
   EXPECT_EQ(shards[2].last, std::numeric_limits<std::int64_t>::max());
   const fs::path merged = dir_ / "shards" / "coco_polar.json";
   EXPECT_EQ(merge_coco_shards({shards[2], shards[0], shards[1]}, merged, false), 20u);
-  EXPECT_EQ(read_text(merged), read_text(dir_ / "whole.json"));
+  EXPECT_EQ(file_bytes(merged), file_bytes(dir_ / "whole.json"));
   testing::expect_output_error_naming(merged, [&] { merge_coco_shards(shards, merged, false); });
   EXPECT_EQ(merge_coco_shards(shards, merged, true), 20u);
-  EXPECT_EQ(read_text(merged), read_text(dir_ / "whole.json"));
+  EXPECT_EQ(file_bytes(merged), file_bytes(dir_ / "whole.json"));
   EXPECT_EQ(coco_shards_in(dir_ / "shards", "coco_polar").size(), 3u);  // the merged file is no shard
 }
 
@@ -508,7 +504,7 @@ TEST_F(CocoFiles, NegativeFramesAndEmptyShardsMergeToo) {
   ASSERT_EQ(shards.size(), 3u);
   EXPECT_EQ(shards[0].first, -3);
   EXPECT_EQ(merge_coco_shards(shards, dir_ / "coco_polar.json", false), 7u);
-  EXPECT_EQ(read_text(dir_ / "coco_polar.json"), read_text(dir_ / "whole.json"));
+  EXPECT_EQ(file_bytes(dir_ / "coco_polar.json"), file_bytes(dir_ / "whole.json"));
 }
 
 class CocoShards : public testing::ScratchDir {
@@ -536,7 +532,7 @@ class CocoShards : public testing::ScratchDir {
   }
   // Replaces the first `from` in the file by `to`.
   static void edit(const fs::path& p, const std::string& from, const std::string& to) {
-    std::string text = read_text(p);
+    std::string text = file_bytes(p);
     const auto at = text.find(from);
     ASSERT_NE(at, std::string::npos) << from;
     write_text(p, text.replace(at, from.size(), to));
@@ -560,7 +556,7 @@ TEST_F(CocoShards, DisagreeingCategoriesOrInfoAreRefused) {
 }
 
 TEST_F(CocoShards, ACutShardIsRefusedSayingWhere) {
-  std::string text = read_text(b_);
+  std::string text = file_bytes(b_);
   write_text(b_, text.substr(0, text.size() - 40));  // within its last annotation
   const std::string what = merge_error(b_);
   EXPECT_NE(what.find("the file ends within the annotations (cut short?)"), std::string::npos) << what;
@@ -572,7 +568,7 @@ TEST_F(CocoShards, ACutShardIsRefusedSayingWhere) {
 }
 
 TEST_F(CocoShards, ElementsThatAreWrongAreRefusedNamingTheLineAndField) {
-  const std::string text = read_text(b_);
+  const std::string text = file_bytes(b_);
   auto with = [&](const std::string& from, const std::string& to) {
     write_text(b_, text);
     edit(b_, from, to);

@@ -14,22 +14,18 @@
 
 #include "output/coco_writer.h"
 #include "support/cli_run.h"
+#include "support/file_bytes.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using sonar::test::file_bytes;
 using Json = nlohmann::json;
 
 sonar::test::CliRun run(const std::string& args) { return sonar::test::run_command(SONAR_RENDER_EXE, args); }
 
 const fs::path kExample = fs::path(SONAR_SOURCE_DIR) / "examples" / "default";
 
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::set<std::string> files_in(const fs::path& dir) {
   std::set<std::string> names;
@@ -59,14 +55,14 @@ class LabelsCli : public ::testing::Test {
     fs::create_directories(dir_ / "in");
     for (const char* f : {"scene.bin", "seabed.png", "poses.csv"}) fs::copy_file(kExample / f, dir_ / "in" / f);
     // The example's twelve objects get classes in turn; the seabed none.
-    Json scene = Json::parse(bytes_of(kExample / "scene.gltf"));
+    Json scene = Json::parse(file_bytes(kExample / "scene.gltf"));
     const char* classes[] = {"box", "rock", "barrel", "tyre"};
     for (std::size_t i = 1; i < scene["nodes"].size(); ++i) scene["nodes"][i]["extras"]["sonar_class"] = classes[i % 4];
     write_scene(scene);
   }
   void TearDown() override { fs::remove_all(dir_); }
   void write_scene(const Json& scene) { std::ofstream(dir_ / "in" / "scene.gltf") << scene.dump(); }
-  Json scene() { return Json::parse(bytes_of(dir_ / "in" / "scene.gltf")); }
+  Json scene() { return Json::parse(file_bytes(dir_ / "in" / "scene.gltf")); }
   std::string args(const std::string& out, const std::string& extra) {
     return "--input " + (dir_ / "in").string() + " --sonar didson300 --out " + (dir_ / out).string() + " -q " + extra;
   }
@@ -86,7 +82,7 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
   const auto r = run(args("out", "--frames 60:64 --labels --fan"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const fs::path out = dir_ / "out";
-  const Json manifest = Json::parse(bytes_of(out / "manifest_frames_60-64.json"));
+  const Json manifest = Json::parse(file_bytes(out / "manifest_frames_60-64.json"));
   ASSERT_EQ(manifest["labels"]["instances"].size(), 12u);
   EXPECT_EQ(manifest["labels"]["instances"][2],
             Json({{"id", 3}, {"node", 3}, {"name", "object_02"}, {"class", "tyre"}, {"category_id", 5}}));
@@ -97,7 +93,7 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
             "fan_instances_000060.png", "fan_classes_000060.png", "fan_shadows_000060.png", "labels_000060.json"}));
   std::size_t annotated = 0;
   for (const char* geometry : {"polar", "fan"}) {
-    const Json coco = Json::parse(bytes_of(out / (std::string("coco_") + geometry + "_frames_60-64.json")));
+    const Json coco = Json::parse(file_bytes(out / (std::string("coco_") + geometry + "_frames_60-64.json")));
     EXPECT_EQ(coco["categories"].size(), 14u);
     ASSERT_EQ(coco["images"].size(), 4u);
     for (int f = 60; f < 64; ++f) {
@@ -107,7 +103,7 @@ TEST_F(LabelsCli, WritesMasksBoxesAndCocoFilesThatAgree) {
       int w = 0, h = 0;
       const std::vector<std::uint16_t> inst = read_mask(out / (prefix + "instances_" + n + ".png"), w, h);
       const std::vector<std::uint16_t> cls = read_mask(out / (prefix + "classes_" + n + ".png"), w, h);
-      const Json labels = Json::parse(bytes_of(out / (std::string("labels_") + n + ".json")));
+      const Json labels = Json::parse(file_bytes(out / (std::string("labels_") + n + ".json")));
       EXPECT_EQ(labels["frame"], f);
       const std::string image = std::string(prefix.empty() ? "frame_" : "fan_") + n + ".png";
       EXPECT_EQ(coco["images"][f - 60], Json({{"id", f}, {"width", w}, {"height", h}, {"file_name", image}}));
@@ -167,8 +163,8 @@ TEST_F(LabelsCli, ARunWithoutLabelsWritesNoneOfItAndTheSameImages) {
                                           "fan_000061.png", "fan_000062.png", "manifest_frames_60-63.json",
                                           "poses_gt.csv", "sonar.json"}));
   for (const std::string& f : plain)
-    if (f.rfind("manifest", 0) != 0) EXPECT_EQ(bytes_of(dir_ / "plain" / f), bytes_of(dir_ / "out" / f)) << f;
-  const Json manifest = Json::parse(bytes_of(dir_ / "plain" / "manifest_frames_60-63.json"));
+    if (f.rfind("manifest", 0) != 0) EXPECT_EQ(file_bytes(dir_ / "plain" / f), file_bytes(dir_ / "out" / f)) << f;
+  const Json manifest = Json::parse(file_bytes(dir_ / "plain" / "manifest_frames_60-63.json"));
   EXPECT_FALSE(manifest.contains("labels"));
   EXPECT_FALSE(manifest.contains("surface_ids"));  // no layers: no ids
 }
@@ -192,7 +188,7 @@ TEST_F(LabelsCli, ShardsMergeIntoTheWholeRunsBytes) {
   ASSERT_EQ(m.exit_code, 0) << m.out;
   for (const char* f :
        {"coco_polar.json", "coco_fan.json", "manifest.json", "labels_000063.json", "instances_000061.png"})
-    EXPECT_EQ(bytes_of(dir_ / "shards" / f), bytes_of(dir_ / "whole" / f)) << f;
+    EXPECT_EQ(file_bytes(dir_ / "shards" / f), file_bytes(dir_ / "whole" / f)) << f;
   // Merging again gives the same; --overwrite removes the COCO files and shards with the rest.
   EXPECT_EQ(run("--merge-shards --out " + (dir_ / "shards").string() + " -q").exit_code, 0);
   ASSERT_EQ(run(args("shards", "--frames 60:61 --overwrite")).exit_code, 0);
@@ -202,12 +198,12 @@ TEST_F(LabelsCli, ShardsMergeIntoTheWholeRunsBytes) {
 
 TEST_F(LabelsCli, ResumeFinishesTheCocoFiles) {
   ASSERT_EQ(run(args("out", "--labels --frames 60:63")).exit_code, 0);
-  const std::string coco = bytes_of(dir_ / "out" / "coco_polar_frames_60-63.json");
+  const std::string coco = file_bytes(dir_ / "out" / "coco_polar_frames_60-63.json");
   // A frame lost: --resume renders it again, and the COCO file is the same.
   fs::remove(dir_ / "out" / "instances_000061.png");
   fs::remove(dir_ / "out" / "coco_polar_frames_60-63.json");
   ASSERT_EQ(run(args("out", "--labels --frames 60:63 --resume")).exit_code, 0);
-  EXPECT_EQ(bytes_of(dir_ / "out" / "coco_polar_frames_60-63.json"), coco);
+  EXPECT_EQ(file_bytes(dir_ / "out" / "coco_polar_frames_60-63.json"), coco);
 }
 
 TEST_F(LabelsCli, AnExistingCocoFileIsNotOverwritten) {
@@ -215,7 +211,7 @@ TEST_F(LabelsCli, AnExistingCocoFileIsNotOverwritten) {
   std::ofstream(dir_ / "out" / "coco_polar_frames_60-62.json") << "mine";
   expect_refused(run(args("out", "--labels --frames 60:62")), "coco_polar_frames_60-62.json", "exists",
                  {"coco_polar_frames_60-62.json"});
-  EXPECT_EQ(bytes_of(dir_ / "out" / "coco_polar_frames_60-62.json"), "mine");
+  EXPECT_EQ(file_bytes(dir_ / "out" / "coco_polar_frames_60-62.json"), "mine");
   std::ofstream(dir_ / "out" / "labels_000061.json") << "mine";
   fs::remove(dir_ / "out" / "coco_polar_frames_60-62.json");
   expect_refused(run(args("out", "--labels --frames 60:62")), "labels_000061.json", "exists", {"labels_000061.json"});
